@@ -1,0 +1,56 @@
+"""vis_core: the stacked-plate vibration-isolation model of Oliva et al., Rev. Sci. Instrum. 63, 3326 (1992).
+
+Pure, vectorised physics: no UI imports, no printing, no global state, no work at import.
+SI units throughout (kg, N/m, N·s/m, Hz).
+"""
+
+from .errors import DataFileError, GridTooLargeError, StackValueError
+from .stack import Stack
+from .transmissibility import (
+    FrequencyResponse,
+    frequency_response,
+    phase_deg,
+    transmissibility,
+    transmissibility_db,
+)
+from .modes import DampedModes, damped_modes, mode_shapes, natural_frequencies
+from .sweeps import (
+    PeakTrend,
+    PowerLawFit,
+    fit_power_law,
+    main_peak,
+    main_peak_frequencies,
+    main_peak_frequency,
+    peak_trend,
+    responses_for_n,
+    surface_db,
+)
+from .isolation import (
+    head_resonance_requirement,
+    isolation_frequency,
+    required_attenuation_db,
+)
+from .rubber import (
+    MATERIALS,
+    Rubber,
+    RingdownFit,
+    StiffnessFit,
+    damping_from_decay,
+    fit_ringdown,
+    stiffness_from_load_deflection,
+)
+from .cases import PAPER_CASES, PaperCase, paper_case
+
+__all__ = [
+    "DataFileError", "GridTooLargeError", "StackValueError", "Stack",
+    "FrequencyResponse", "frequency_response", "phase_deg", "transmissibility", "transmissibility_db",
+    "DampedModes", "damped_modes", "mode_shapes", "natural_frequencies",
+    "PeakTrend", "PowerLawFit", "fit_power_law", "main_peak", "main_peak_frequencies",
+    "main_peak_frequency", "peak_trend", "responses_for_n", "surface_db",
+    "head_resonance_requirement", "isolation_frequency", "required_attenuation_db",
+    "MATERIALS", "Rubber", "RingdownFit", "StiffnessFit", "damping_from_decay", "fit_ringdown",
+    "stiffness_from_load_deflection",
+    "PAPER_CASES", "PaperCase", "paper_case",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,111 @@
+"""Boundary checks shared by every public function of vis_core.
+
+Each check either returns a clean float64 array or raises :class:`StackValueError`
+naming the parameter, the value received and what is valid.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from .errors import GridTooLargeError, StackValueError
+
+#: Largest number of stages a stack may have. Far beyond any real stack (the paper
+#: studies up to 8); it bounds the cost of one evaluation on a shared server.
+MAX_STAGES = 200
+
+#: Largest number of points in any grid vis_core allocates (K × f for a surface,
+#: stages × f for all-stage responses). 2e7 float64 values are 160 MB of output;
+#: the work arrays are processed in cache-sized blocks, so peak memory stays near
+#: the size of the output.
+MAX_GRID_POINTS = 20_000_000
+
+
+def as_positive_int(name: str, value, *, maximum: int | None = None) -> int:
+    """Return ``value`` as an int ≥ 1, rejecting bools, floats with a fraction, NaN."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Integral, numbers.Real)):
+        raise StackValueError(name, value, "an integer ≥ 1")
+    if isinstance(value, numbers.Real) and not isinstance(value, numbers.Integral):
+        if not np.isfinite(value) or float(value) != int(value):
+            raise StackValueError(name, value, "an integer ≥ 1")
+    ivalue = int(value)
+    if ivalue < 1:
+        raise StackValueError(name, value, "an integer ≥ 1")
+    if maximum is not None and ivalue > maximum:
+        raise StackValueError(name, value, f"an integer from 1 to {maximum}")
+    return ivalue
+
+
+def as_float_array(name: str, value, *, ndim: int | None = None, allow_empty: bool = False) -> np.ndarray:
+    """Convert to a finite float64 array or raise."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise StackValueError(name, value, "real numbers") from None
+    if ndim is not None and arr.ndim != ndim:
+        if ndim == 1 and arr.ndim == 0:
+            arr = arr.reshape(1)
+        else:
+            raise StackValueError(name, value, f"a {ndim}-dimensional array of real numbers")
+    if arr.size == 0 and not allow_empty:
+        raise StackValueError(name, value, "a non-empty array")
+    if not np.all(np.isfinite(arr)):
+        raise StackValueError(name, value, "finite numbers (no NaN or inf)")
+    return arr
+
+
+def positive_array(name: str, value, *, ndim: int | None = 1) -> np.ndarray:
+    arr = as_float_array(name, value, ndim=ndim)
+    if np.any(arr <= 0):
+        raise StackValueError(name, value, "values > 0")
+    return arr
+
+
+def nonnegative_array(name: str, value, *, ndim: int | None = 1) -> np.ndarray:
+    arr = as_float_array(name, value, ndim=ndim)
+    if np.any(arr < 0):
+        raise StackValueError(name, value, "values ≥ 0")
+    return arr
+
+
+def positive_scalar(name: str, value) -> float:
+    arr = as_float_array(name, value)
+    if arr.size != 1:
+        raise StackValueError(name, value, "a single number > 0")
+    v = float(arr.reshape(()))
+    if v <= 0:
+        raise StackValueError(name, value, "a number > 0")
+    return v
+
+
+def nonnegative_scalar(name: str, value) -> float:
+    arr = as_float_array(name, value)
+    if arr.size != 1:
+        raise StackValueError(name, value, "a single number ≥ 0")
+    v = float(arr.reshape(()))
+    if v < 0:
+        raise StackValueError(name, value, "a number ≥ 0")
+    return v
+
+
+def finite_scalar(name: str, value) -> float:
+    arr = as_float_array(name, value)
+    if arr.size != 1:
+        raise StackValueError(name, value, "a single finite number")
+    return float(arr.reshape(()))
+
+
+def frequencies(name: str, value) -> np.ndarray:
+    """A 1-D array of frequencies [Hz], each finite and > 0 (any order)."""
+    arr = positive_array(name, value, ndim=1)
+    check_grid_size(name, arr.size)
+    return arr
+
+
+def check_grid_size(name: str, points: int) -> None:
+    if points > MAX_GRID_POINTS:
+        raise GridTooLargeError(
+            name, f"{points} points", f"at most {MAX_GRID_POINTS} grid points (vis_core.validation.MAX_GRID_POINTS)"
+        )
