@@ -161,9 +161,15 @@ def fit_ringdown(time_s, displacement_m, mass_kg) -> RingdownFit:
     span = np.ptp(xc)
     if span == 0:
         raise StackValueError("displacement_m", displacement_m, "a record that oscillates")
-    # prominence: ignore ripples below 2 % of the record's range (sampling and noise)
-    maxima, _ = signal.find_peaks(xc, prominence=0.02 * span)
-    minima, _ = signal.find_peaks(-xc, prominence=0.02 * span)
+    # the dominant period from the spectrum sets the minimum spacing of extrema, so
+    # noise wiggles near a crest are not taken as cycles of their own
+    dt = float(np.median(np.diff(t)))
+    spec = np.abs(np.fft.rfft(xc * np.hanning(xc.size), n=8 * xc.size))
+    freqs = np.fft.rfftfreq(8 * xc.size, dt)
+    f_dom = freqs[1 + np.argmax(spec[1:])]
+    distance = max(1, int(0.7 / (f_dom * dt)))
+    maxima, _ = signal.find_peaks(xc, distance=distance, prominence=0.02 * span)
+    minima, _ = signal.find_peaks(-xc, distance=distance, prominence=0.02 * span)
     times, amps = [], []
     for i in maxima:
         later = minima[minima > i]

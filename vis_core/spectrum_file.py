@@ -169,7 +169,8 @@ def _detect_delimiter(line: str) -> str | None:
 
 
 def _set(meta: dict, key: str, value: str, line: int, origin: str):
-    if key in meta and meta[key][0] != value:
+    same = (lambda a, b: _normalise_unit(a) == _normalise_unit(b)) if key == "unit" else (lambda a, b: a == b)
+    if key in meta and not same(meta[key][0], value):
         raise DataFileError(
             f"{key} given twice with different values: {meta[key][0]!r} ({meta[key][1]}) and {value!r} ({origin})",
             line=line,
@@ -203,27 +204,35 @@ def _parse_meta_comment(body: str, meta: dict, line: int):
 def _parse_column_name(name: str, meta: dict, line: int):
     """Read quantity / kind / unit from a second-column name like 'velocity_um/s_rms'."""
     text = unicodedata.normalize("NFKC", name).strip()
-    m = re.match(r"^([A-Za-z]+)(?:[ _]*(?:\[|\()?(.*?)(?:\]|\))?)?$", text)
-    tokens = re.split(r"[ _\[\]]+", text)
-    word = tokens[0].lower() if tokens else ""
+    tokens = [t for t in re.split(r"[ _\[\]]+", text) if t]
+    if not tokens:
+        return
+    word = tokens[0].lower()
+    rest = tokens
     if word in _QUANTITY_WORDS and len(word) > 1:
         _set(meta, "quantity", _QUANTITY_WORDS[word], line, "column name")
-    rest = [t for t in tokens[1:] if t]
+        rest = tokens[1:]
     unit_tokens = []
     for tok in rest:
         low = tok.lower()
-        if low in ("psd", "asd"):
-            if low == "asd":
-                raise DataFileError("amplitude spectral densities (ASD) are not supported: give a PSD or band rms",
-                                    line=line, column=name)
+        if low == "asd":
+            raise DataFileError("amplitude spectral densities (ASD) are not supported: give a PSD or band rms",
+                                line=line, column=name)
+        if low == "psd":
             _set(meta, "kind", "psd", line, "column name")
         elif low in ("rms", "third_octave", "1/3oct", "third-octave", "1/3-octave"):
             _set(meta, "kind", "third_octave_rms", line, "column name")
         else:
             unit_tokens.append(tok)
-    if unit_tokens:
-        _set(meta, "unit", "".join(unit_tokens), line, "column name")
-    del m
+    if not unit_tokens:
+        return
+    candidate = "".join(unit_tokens)
+    if candidate.startswith("(") and candidate.endswith(")") and candidate.count("(") == 1:
+        candidate = candidate[1:-1]
+    if _lookup_unit(candidate, None) is not None:
+        _set(meta, "unit", candidate, line, "column name")
+    else:
+        meta.setdefault("unit_candidate", (candidate, f"column name, line {line}"))
 
 
 def _parse_number(cell: str, line: int, column: str) -> float:
@@ -298,6 +307,7 @@ def read_floor_spectrum(
     header_seen = False
     freqs: list[float] = []
     values: list[float] = []
+    lines: list[int] = []
     first_data_line = None
     for lineno, raw_line in enumerate(text.splitlines(), start=1):
         line = raw_line.strip()
@@ -344,12 +354,17 @@ def read_floor_spectrum(
             first_data_line = lineno
         freqs.append(f)
         values.append(x)
+        lines.append(lineno)
 
     if not freqs:
         raise DataFileError("no data rows: expected lines 'frequency, value'")
     if len(freqs) < 2:
         raise DataFileError("only one data row: a spectrum needs at least 2 frequencies", line=first_data_line)
 
+    if "unit" not in meta and "unit_candidate" in meta:
+        raise DataFileError(
+            f"unknown unit {_inert(meta['unit_candidate'][0])[:40]!r} ({meta['unit_candidate'][1]})", column=value_col
+        )
     if "unit" not in meta:
         raise DataFileError(
             "unit of the values not given: add '# unit: um/s' (or a column name like velocity_um/s_rms) "
@@ -379,9 +394,8 @@ def read_floor_spectrum(
     if not np.all(np.isfinite(sx)):
         i = int(np.argmax(~np.isfinite(sx)))
         raise DataFileError(
-            "value out of range once converted to a displacement PSD [m²/Hz]",
-            line=None, column=value_col,
-        ) from None if i < 0 else None
+            "value out of range once converted to a displacement PSD [m²/Hz]", line=lines[i], column=value_col
+        )
     if label is None:
         label = meta.get("label", ("uploaded spectrum", ""))[0]
     kind_name = "PSD" if unit_kind == "psd" else "one-third-octave rms"

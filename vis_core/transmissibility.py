@@ -135,8 +135,10 @@ def top_stage_db_grid(stack: Stack, stiffness_rows: np.ndarray | None, freq_hz: 
             w_om2 = omega2[cols]
             if identical:
                 z = k_rows[:, 0:1] * (1.0 + 1j * eta[0]) + 1j * c[0] * w_om[None, :]
-                phi = _top_inverse_identical_elements(stack.masses, w_om2[None, :] / z)
+                # overflow of the continuant (beyond ≈ −6000 dB) is expected and
+                # repaired below by the log-domain continued fraction
                 with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    phi = _top_inverse_identical_elements(stack.masses, w_om2[None, :] / z)
                     block = -20.0 * np.log10(np.abs(phi))
                 bad = ~np.isfinite(block)
                 if np.any(bad):
@@ -224,6 +226,10 @@ def frequency_response(stack: Stack, freq_hz, stages=None) -> FrequencyResponse:
     )
 
 
+def _one_stage_or_all(stack, stage):
+    return None if stage is None else stage_index(_check_stack(stack), stage)
+
+
 def transmissibility(stack: Stack, freq_hz, stage=-1) -> np.ndarray:
     """Complex transmissibility X_r/Y0 [-] of stage ``stage`` (Eqs. 4–6, Oliva et al. 1992).
 
@@ -240,17 +246,17 @@ def transmissibility(stack: Stack, freq_hz, stage=-1) -> np.ndarray:
     -------
     ndarray, complex, shape (m,) — or (n, m) when ``stage is None``.
     """
-    resp = frequency_response(stack, freq_hz, None if stage is None else stage)
+    resp = frequency_response(stack, freq_hz, _one_stage_or_all(stack, stage))
     return resp.complex_response if stage is None else resp.complex_response[0]
 
 
 def transmissibility_db(stack: Stack, freq_hz, stage=-1) -> np.ndarray:
     """20·log10|X_r/Y0| [dB] of one stage (−1 = top) or of all (None); Eq. 7."""
-    resp = frequency_response(stack, freq_hz, None if stage is None else stage)
+    resp = frequency_response(stack, freq_hz, _one_stage_or_all(stack, stage))
     return resp.magnitude_db if stage is None else resp.magnitude_db[0]
 
 
 def phase_deg(stack: Stack, freq_hz, stage=-1) -> np.ndarray:
     """Unwrapped phase of X_r/Y0 [deg] of one stage (−1 = top) or of all (None)."""
-    resp = frequency_response(stack, freq_hz, None if stage is None else stage)
+    resp = frequency_response(stack, freq_hz, _one_stage_or_all(stack, stage))
     return resp.phase_deg if stage is None else resp.phase_deg[0]

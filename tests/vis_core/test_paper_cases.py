@@ -1,0 +1,75 @@
+"""The paper's figures reproduced: its stated numbers against ours, within the precision
+to which the paper states them (reasons in vis_core/data/paper_cases.json)."""
+
+import numpy as np
+import pytest
+
+import vis_core as vc
+
+ALL_CLAIMS = [(cid, r) for cid, case in vc.PAPER_CASES.items() for r in case.evaluate()]
+
+# Claims where our computation disagrees with the paper, each explained in the data
+# file's note and examined below. Anything else that disagrees fails the test.
+KNOWN_DISAGREEMENTS = {"eq8_I_a", "eq8_II_b", "eq8_III_b"}
+
+
+def test_every_case_is_present():
+    assert set(vc.PAPER_CASES) == {"fig2", "fig3", "fig4a", "fig4b", "fig4c", "fig5", "fig6", "viton"}
+
+
+@pytest.mark.parametrize("cid,result", ALL_CLAIMS, ids=[r.claim.id for _, r in ALL_CLAIMS])
+def test_claim(cid, result):
+    c = result.claim
+    assert c.quote, "every claim quotes the paper"
+    if c.kind == "qualitative":
+        assert c.note, "a qualitative claim says whether we agree"
+        return
+    assert c.tolerance_reason, "every tolerance has a reason"
+    if c.id in KNOWN_DISAGREEMENTS:
+        assert result.agrees is False and c.note
+    else:
+        assert result.agrees, f"{c.id}: paper {c.paper_value} {c.unit}, ours {result.ours}"
+
+
+def test_eq8_prefactor_is_off_by_two_pi():
+    # the explanation of eq8_I_a: our prefactor divided by 2π matches the paper's 0.0350
+    # to the precision of the printed digits and fit range (5 %)
+    a = next(r.ours for _, r in ALL_CLAIMS if r.claim.id == "eq8_I_a")
+    assert a / (2 * np.pi) == pytest.approx(0.0350, rel=0.05)
+    # and the paper's M_eq = 0.52 kg is what 0.0350 gives only as (1/(4π²·a))²
+    assert (1 / (4 * np.pi**2 * 0.035)) ** 2 == pytest.approx(0.52, abs=0.01)
+
+
+def test_damped_exponents_depend_on_the_fitted_k_range():
+    # eq8_II_b / eq8_III_b: the damped lines are not power laws. Their fitted exponent
+    # falls as the fit's lower K bound rises, and the paper's values lie inside the
+    # span of fits whose lower bound is anywhere in Fig. 5's K axis (10^1 to 10^3.5 N/m).
+    stack = vc.paper_case("fig5").stack
+    for c, paper_b in ((10.0, 0.529), (100.0, 0.647)):
+        s = stack.replace(dampings=c)
+        b = []
+        for lo in (1.0, 2.0, 3.0, 3.5):
+            k = np.logspace(lo, 5, 31)
+            b.append(vc.fit_power_law(k, vc.main_peak_frequencies(s, k)).b)
+        assert np.all(np.diff(b) < 0)
+        assert b[-1] < paper_b < b[0]
+
+
+def test_fig4a_trend_at_1khz_rises_with_k():
+    # fig4a_1khz note: above resonance the response rises with K (we disagree with the text)
+    stack = vc.paper_case("fig4a").stack
+    db = vc.surface_db(stack, np.logspace(3, 5, 5), [1000.0])[:, 0]
+    assert np.all(np.diff(db) > 0)
+
+
+def test_fig4c_response_at_1khz_rises_with_c():
+    db = [vc.surface_db(vc.paper_case(c).stack, [1e3], [1e3])[0, 0] for c in ("fig4a", "fig4b", "fig4c")]
+    assert db[0] < db[1] < db[2]
+
+
+def test_fig6_head_is_ten_times_isolation():
+    case = vc.paper_case("fig6")
+    assert case.stages_shown == (3, 4, 5)
+    assert case.stack.total_mass == pytest.approx(5 * 0.026 + 0.636)
+    assert vc.MATERIALS["viton_toroidal_oliva1992"].stiffness == 8.12e4
+    assert vc.MATERIALS["viton_toroidal_oliva1992"].damping == 3.5

@@ -1,0 +1,460 @@
+"""Search for the lightest stack that meets a requirement (issue 4).
+
+Designs are uniform stacks of the paper's kind: n identical plates of mass m on n
+identical rubber elements (K, C, η), optionally with the STM head's own mass on the
+top plate. For every n from ``min_stages`` to ``max_stages`` and every plate mass on a
+log grid the search evaluates, at once for all plate masses and frequencies, the
+top-stage transmissibility by the top-down continued fraction of GUIDE §1 (the same
+recurrence as :mod:`vis_core.transmissibility`, carried in the log domain), then
+
+* an :class:`AttenuationRequirement`: |T| ≤ −A dB at f_req (and, by default, at every
+  higher frequency of the grid), margin = −A − max dB [dB]; or
+* a :class:`GapNoiseRequirement`: gap rms on a floor spectrum with a given head
+  (:mod:`vis_core.budget`) ≤ target, margin = 20·log10(target/rms) [dB].
+
+Only the loop over n (and, inside it, over the n stages of the recurrence) is a
+Python loop; masses × frequencies are numpy arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import validation as _v
+from .budget import DEFAULT_TARGET_M, MODAL_POINTS, POINTS_PER_DECADE, _segment_integrals, modal_refinement
+from .errors import StackValueError
+from .floor import FloorSpectrum, criterion_spectrum, default_frequency_grid
+from .head import DEFAULT_HEAD_Q, PAPER_HEAD_F0_HZ
+from .stack import Stack
+
+TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class RubberProperties:
+    """One rubber element: stiffness K [N/m], viscous damping C [N·s/m], loss factor η [-]."""
+
+    stiffness: float
+    damping: float = 0.0
+    loss_factor: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "stiffness", _v.positive_scalar("stiffness", self.stiffness))
+        object.__setattr__(self, "damping", _v.nonnegative_scalar("damping", self.damping))
+        object.__setattr__(self, "loss_factor", _v.nonnegative_scalar("loss_factor", self.loss_factor))
+
+
+def as_rubber(rubber) -> RubberProperties:
+    """Accept a RubberProperties, any object with ``stiffness``/``damping``/``loss_factor``
+    attributes (e.g. ``vis_core.MATERIALS[...]``) or a mapping with those keys."""
+    if isinstance(rubber, RubberProperties):
+        return rubber
+    if isinstance(rubber, dict):
+        if "stiffness" not in rubber:
+            raise StackValueError("rubber", rubber, "a mapping with 'stiffness' (and optional 'damping', 'loss_factor')")
+        return RubberProperties(rubber["stiffness"], rubber.get("damping", 0.0), rubber.get("loss_factor", 0.0))
+    if hasattr(rubber, "stiffness"):
+        return RubberProperties(
+            getattr(rubber, "stiffness"), getattr(rubber, "damping", 0.0) or 0.0, getattr(rubber, "loss_factor", 0.0) or 0.0
+        )
+    raise StackValueError("rubber", rubber, "RubberProperties, a vis_core Rubber, or a mapping with 'stiffness'")
+
+
+@dataclass(frozen=True)
+class DesignLimits:
+    """Bounds of the search.
+
+    Attributes
+    ----------
+    max_stages : int
+        Largest n (≥ min_stages).
+    max_total_mass_kg : float
+        Designs heavier than this (plates + head) are infeasible [kg].
+    plate_mass_range_kg : tuple of float
+        (lightest, heaviest) plate [kg].
+    n_plate_masses : int
+        Plate masses tried, log-spaced over the range.
+    head_mass_kg : float
+        Mass of the STM head on the top plate [kg] (counts in the total mass).
+    min_stages : int
+        Smallest n.
+    """
+
+    max_stages: int = 8
+    max_total_mass_kg: float = 5.0
+    plate_mass_range_kg: tuple = (0.01, 1.0)
+    n_plate_masses: int = 60
+    head_mass_kg: float = 0.0
+    min_stages: int = 1
+
+    def __post_init__(self):
+        mx = _v.as_positive_int("max_stages", self.max_stages, maximum=_v.MAX_STAGES)
+        mn = _v.as_positive_int("min_stages", self.min_stages, maximum=_v.MAX_STAGES)
+        if mn > mx:
+            raise StackValueError("min_stages", self.min_stages, f"≤ max_stages={mx}")
+        try:
+            lo, hi = self.plate_mass_range_kg
+        except (TypeError, ValueError):
+            raise StackValueError("plate_mass_range_kg", self.plate_mass_range_kg, "(lightest, heaviest) [kg]") from None
+        lo = _v.positive_scalar("plate_mass_range_kg", lo)
+        hi = _v.positive_scalar("plate_mass_range_kg", hi)
+        if hi < lo:
+            raise StackValueError("plate_mass_range_kg", self.plate_mass_range_kg, "(lightest, heaviest) with heaviest ≥ lightest")
+        npm = _v.as_positive_int("n_plate_masses", self.n_plate_masses, maximum=100_000)
+        object.__setattr__(self, "max_stages", mx)
+        object.__setattr__(self, "min_stages", mn)
+        object.__setattr__(self, "plate_mass_range_kg", (lo, hi))
+        object.__setattr__(self, "n_plate_masses", npm)
+        object.__setattr__(self, "max_total_mass_kg", _v.positive_scalar("max_total_mass_kg", self.max_total_mass_kg))
+        object.__setattr__(self, "head_mass_kg", _v.nonnegative_scalar("head_mass_kg", self.head_mass_kg))
+
+    def plate_masses(self) -> np.ndarray:
+        lo, hi = self.plate_mass_range_kg
+        return np.geomspace(lo, hi, self.n_plate_masses) if hi > lo else np.array([lo])
+
+
+@dataclass(frozen=True)
+class AttenuationRequirement:
+    """|X_n/Y0| ≤ −attenuation_db at freq_hz (and above it, if ``at_and_above``).
+
+    Default: the paper's 120 dB (1 µm → 1 pm) at 800 Hz.
+    """
+
+    freq_hz: float = 800.0
+    attenuation_db: float = 120.0
+    at_and_above: bool = True
+
+    def __post_init__(self):
+        object.__setattr__(self, "freq_hz", _v.positive_scalar("freq_hz", self.freq_hz))
+        object.__setattr__(self, "attenuation_db", _v.positive_scalar("attenuation_db", self.attenuation_db))
+        object.__setattr__(self, "at_and_above", bool(self.at_and_above))
+
+    def describe(self) -> str:
+        where = f"at and above {self.freq_hz:g} Hz" if self.at_and_above else f"at {self.freq_hz:g} Hz"
+        return f"attenuation ≥ {self.attenuation_db:g} dB {where}"
+
+
+@dataclass(frozen=True, eq=False)
+class GapNoiseRequirement:
+    """Gap rms ≤ target_m on a floor spectrum (or named criterion) with a given head."""
+
+    floor: object = "VC-C"
+    head_f0_hz: float = PAPER_HEAD_F0_HZ
+    head_q: float = DEFAULT_HEAD_Q
+    target_m: float = DEFAULT_TARGET_M
+
+    def __post_init__(self):
+        floor = self.floor
+        if isinstance(floor, str):
+            floor = criterion_spectrum(floor)
+        if not isinstance(floor, FloorSpectrum):
+            raise StackValueError("floor", self.floor, "a FloorSpectrum or a criterion name such as 'VC-C'")
+        object.__setattr__(self, "floor", floor)
+        object.__setattr__(self, "head_f0_hz", _v.positive_scalar("head_f0_hz", self.head_f0_hz))
+        object.__setattr__(self, "head_q", _v.positive_scalar("head_q", self.head_q))
+        object.__setattr__(self, "target_m", _v.positive_scalar("target_m", self.target_m))
+
+    def describe(self) -> str:
+        return (
+            f"gap rms ≤ {self.target_m * 1e12:g} pm on {self.floor.label} with a "
+            f"{self.head_f0_hz:g} Hz, Q = {self.head_q:g} head"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSearchResult:
+    """Every design tried, flattened over (n, plate mass), with its metrics.
+
+    Attributes
+    ----------
+    n_stages : ndarray of int, shape (N,)
+    plate_mass_kg : ndarray, shape (N,)
+        Mass of each plate [kg] (the head's mass is added on the top plate).
+    total_mass_kg : ndarray, shape (N,)
+        n·m + head mass [kg].
+    feasible : ndarray of bool, shape (N,)
+        Total mass within the limit.
+    passes : ndarray of bool, shape (N,)
+        Feasible and meets the requirement.
+    margin_db : ndarray, shape (N,)
+        How far below the requirement [dB] (≥ 0 meets it).
+    isolation_frequency_hz : ndarray, shape (N,)
+        Frequency above which |T| stays below −isolation_db on the grid [Hz] (nan if never).
+    isolation_db : float
+        The level used for ``isolation_frequency_hz`` [dB] (the requirement's, or −120).
+    resonance_hz : ndarray, shape (N,)
+        Frequency of the largest |T| on the grid: the main peak [Hz].
+    best_index : int or None
+        Index of the lightest passing design (ties → fewer stages), None if none passes.
+    requirement : str
+        Description of the requirement.
+    rubber : RubberProperties
+    head_mass_kg : float
+    """
+
+    n_stages: np.ndarray
+    plate_mass_kg: np.ndarray
+    total_mass_kg: np.ndarray
+    feasible: np.ndarray
+    passes: np.ndarray
+    margin_db: np.ndarray
+    isolation_frequency_hz: np.ndarray
+    isolation_db: float
+    resonance_hz: np.ndarray
+    best_index: int | None
+    requirement: str
+    rubber: RubberProperties
+    head_mass_kg: float
+
+    def __len__(self):
+        return int(self.n_stages.size)
+
+    def stack(self, index: int) -> Stack:
+        """The :class:`Stack` of design ``index``."""
+        i = int(index)
+        if not 0 <= i < len(self):
+            raise StackValueError("index", index, f"0 to {len(self) - 1}")
+        n = int(self.n_stages[i])
+        m = np.full(n, float(self.plate_mass_kg[i]))
+        m[-1] += self.head_mass_kg
+        r = self.rubber
+        return Stack(m, r.stiffness, r.damping, r.loss_factor)
+
+    @property
+    def best_stack(self) -> Stack | None:
+        return None if self.best_index is None else self.stack(self.best_index)
+
+    def to_records(self) -> list[dict]:
+        """One plain dict per design (for CSV/JSON/tables)."""
+        return [
+            {
+                "n_stages": int(self.n_stages[i]),
+                "plate_mass_kg": float(self.plate_mass_kg[i]),
+                "total_mass_kg": float(self.total_mass_kg[i]),
+                "feasible": bool(self.feasible[i]),
+                "passes": bool(self.passes[i]),
+                "margin_db": float(self.margin_db[i]),
+                "isolation_frequency_hz": float(self.isolation_frequency_hz[i]),
+                "resonance_hz": float(self.resonance_hz[i]),
+                "best": i == self.best_index,
+            }
+            for i in range(len(self))
+        ]
+
+
+def top_log10_magnitude(n: int, plate_masses, head_mass_kg: float, rubber: RubberProperties, freq_hz) -> np.ndarray:
+    """log10|X_n/Y0| for uniform n-stage stacks, all plate masses × all frequencies at once.
+
+    Top-down continued fraction (GUIDE §1, :mod:`vis_core.transmissibility`):
+    a_n = −M_n ω², D_i = z + a_i, r_i = z/D_i, a_{i−1} = −M ω² + z a_i/D_i, and
+    log10|T| = Σ log10|r_i| (no underflow), with z = K(1+jη) + jωC.
+
+    Parameters
+    ----------
+    n : int
+        Stages.
+    plate_masses : ndarray, shape (p,)
+        Plate mass of each design [kg].
+    head_mass_kg : float
+        Added to the top plate [kg].
+    rubber : RubberProperties
+    freq_hz : ndarray, shape (m,) or (p, m)
+        One grid for all designs, or one row per design [Hz].
+
+    Returns
+    -------
+    ndarray, shape (p, m)
+    """
+    m = np.asarray(plate_masses, dtype=float)[:, None]
+    freq = np.asarray(freq_hz, dtype=float)
+    omega = TWO_PI * (freq[None, :] if freq.ndim == 1 else freq)
+    omega2 = omega * omega
+    z = rubber.stiffness * (1.0 + 1j * rubber.loss_factor) + 1j * rubber.damping * omega
+    m_om2 = m * omega2
+    a = -(m + head_mass_kg) * omega2 + 0j
+    log_sum = np.zeros(np.broadcast_shapes(m.shape, omega.shape))
+    for i in range(n - 1, -1, -1):
+        d = z + a
+        log_sum += np.log10(np.abs(z / d))
+        if i:
+            a = -m_om2 + z * (a / d)
+    return log_sum
+
+
+def _isolation_and_peak(f: np.ndarray, db: np.ndarray, level_db: float):
+    """Per row: frequency above which db stays < level (log-interpolated), and argmax frequency.
+
+    ``f`` has shape (p, m) (one sorted grid per row), ``db`` the same.
+    """
+    above = db >= level_db
+    any_above = above.any(axis=1)
+    last = np.where(any_above, f.size - 1 - np.argmax(above[:, ::-1], axis=1), -1)
+    iso = np.full(db.shape[0], np.nan)
+    m = f.shape[1]
+    last = np.where(any_above, m - 1 - np.argmax(above[:, ::-1], axis=1), -1)
+    rows = np.nonzero(any_above & (last < m - 1))[0]
+    j = last[rows]
+    d1, d2 = db[rows, j], db[rows, j + 1]
+    t = np.clip((d1 - level_db) / np.where(d1 != d2, d1 - d2, 1.0), 0.0, 1.0)
+    f1, f2 = f[rows, j], f[rows, j + 1]
+    iso[rows] = np.exp(np.log(f1) + t * (np.log(f2) - np.log(f1)))
+    iso[~any_above] = f[~any_above, 0]  # below the level everywhere on the grid
+    peak = np.take_along_axis(f, np.argmax(db, axis=1)[:, None], axis=1)[:, 0]
+    return iso, peak
+
+
+def uniform_chain_modes(n: int, plate_masses, head_mass_kg: float, rubber: RubberProperties):
+    """Natural frequencies [Hz] and damping ratios [-] of uniform stacks, shape (p, n) each.
+
+    Undamped modes of K φ = ω² M φ (fixed–free chain, top mass m + head) by a batched
+    symmetric eigen-solve; the damping is stiffness-proportional (every element has the
+    same C/K and η), so the modes stay classical with ζ_k = ω_k C/(2K) + η/2.
+    """
+    m = np.asarray(plate_masses, dtype=float)
+    p = m.size
+    masses = np.repeat(m[:, None], n, axis=1)
+    masses[:, -1] += head_mass_kg
+    k = rubber.stiffness
+    diag = np.full(n, 2.0 * k)
+    diag[-1] = k
+    kmat = np.diag(diag) - k * (np.eye(n, k=1) + np.eye(n, k=-1))
+    inv_sqrt = 1.0 / np.sqrt(masses)
+    a = kmat[None, :, :] * inv_sqrt[:, :, None] * inv_sqrt[:, None, :]
+    w2 = np.linalg.eigvalsh(a) if n > 1 else a[:, :, 0]
+    omega = np.sqrt(np.clip(w2.reshape(p, n), 0.0, None))
+    zeta = omega * rubber.damping / (2.0 * k) + rubber.loss_factor / 2.0
+    return omega / TWO_PI, zeta
+
+
+def _row_grids(base: np.ndarray, mode_hz: np.ndarray, zeta: np.ndarray, extra=()) -> np.ndarray:
+    """Per-design sorted grids: the shared base grid plus each design's modal refinement."""
+    lo, hi = base[0], base[-1]
+    refine = np.clip(modal_refinement(mode_hz, zeta), lo, hi)
+    p = refine.shape[0]
+    parts = [np.broadcast_to(base, (p, base.size)), refine]
+    if len(extra):
+        parts.append(np.broadcast_to(np.asarray(extra, dtype=float), (p, len(extra))))
+    return np.sort(np.concatenate(parts, axis=1), axis=1)
+
+
+def _attenuation_grid(rubber: RubberProperties, limits: DesignLimits, req: AttenuationRequirement) -> np.ndarray:
+    m_lo, m_hi = limits.plate_mass_range_kg
+    k = rubber.stiffness
+    heaviest = limits.max_stages * m_hi + limits.head_mass_kg
+    # the fundamental is above √(K/M_total)/(2π)/… ; the highest mode below 2√(K/m)/(2π)
+    f_lo = min(np.sqrt(k / heaviest) / TWO_PI / (2.0 * limits.max_stages), req.freq_hz) / 3.0
+    f_hi = max(2.0 * np.sqrt(k / m_lo) / TWO_PI, req.freq_hz) * 3.0
+    grid = default_frequency_grid(f_lo, f_hi, POINTS_PER_DECADE)
+    return np.unique(np.append(grid, req.freq_hz))
+
+
+def design_search(
+    rubber,
+    requirement=None,
+    limits: DesignLimits | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> DesignSearchResult:
+    """Evaluate every uniform design within ``limits`` against ``requirement``.
+
+    Parameters
+    ----------
+    rubber : RubberProperties, vis_core Rubber or mapping
+        The element: stiffness [N/m], damping [N·s/m], loss factor [-].
+    requirement : AttenuationRequirement or GapNoiseRequirement, optional
+        Default ``AttenuationRequirement()``: 120 dB at and above 800 Hz.
+    limits : DesignLimits, optional
+        Default ``DesignLimits()``: 1–8 stages, ≤ 5 kg, plates 10 g – 1 kg.
+    progress : callable(done, total), optional
+        Called after each n with the number of designs evaluated so far and the total.
+
+    Returns
+    -------
+    DesignSearchResult
+    """
+    rub = as_rubber(rubber)
+    req = AttenuationRequirement() if requirement is None else requirement
+    lim = DesignLimits() if limits is None else limits
+    if not isinstance(lim, DesignLimits):
+        raise StackValueError("limits", limits, "a DesignLimits")
+    if progress is not None and not callable(progress):
+        raise StackValueError("progress", progress, "None or a callable(done, total)")
+    masses = lim.plate_masses()
+    n_values = np.arange(lim.min_stages, lim.max_stages + 1)
+
+    if isinstance(req, AttenuationRequirement):
+        base = _attenuation_grid(rub, lim, req)
+        level = -req.attenuation_db
+        extra = (req.freq_hz,)
+    elif isinstance(req, GapNoiseRequirement):
+        floor = req.floor
+        base = default_frequency_grid(floor.freq_hz[0], floor.freq_hz[-1], POINTS_PER_DECADE)
+        base = np.unique(np.concatenate([base, floor.freq_hz]))
+        level = -120.0
+        extra = ()
+    else:
+        raise StackValueError("requirement", requirement, "an AttenuationRequirement or a GapNoiseRequirement")
+    description = req.describe()
+    _v.check_grid_size(
+        "plate masses × frequencies", masses.size * (base.size + lim.max_stages * MODAL_POINTS + len(extra))
+    )
+
+    total = n_values.size * masses.size
+    out_n, out_m, out_margin, out_iso, out_peak = [], [], [], [], []
+    done = 0
+    for n in n_values:
+        n = int(n)
+        mode_hz, zeta = uniform_chain_modes(n, masses, lim.head_mass_kg, rub)
+        f = _row_grids(base, mode_hz, zeta, extra)
+        log_t = top_log10_magnitude(n, masses, lim.head_mass_kg, rub, f)
+        db = 20.0 * log_t
+        if isinstance(req, AttenuationRequirement):
+            check = f >= req.freq_hz if req.at_and_above else f == req.freq_hz
+            margin = level - np.where(check, db, -np.inf).max(axis=1)
+        else:
+            s_floor = floor.resample(f.ravel(), outside="zero").reshape(f.shape)
+            r2 = (f / req.head_f0_hz) ** 2
+            with np.errstate(under="ignore"):
+                h2 = r2 * r2 / ((1.0 - r2) ** 2 + r2 / req.head_q**2)
+                gap_psd = h2 * s_floor * 10.0 ** (2.0 * log_t)
+            rms = np.sqrt(_segment_integrals(f, gap_psd).sum(axis=1))
+            with np.errstate(divide="ignore"):
+                margin = 20.0 * np.log10(req.target_m / rms)
+        iso, peak = _isolation_and_peak(f, db, level)
+        out_n.append(np.full(masses.size, n))
+        out_m.append(masses)
+        out_margin.append(margin)
+        out_iso.append(iso)
+        out_peak.append(peak)
+        done += masses.size
+        if progress is not None:
+            progress(done, total)
+
+    n_arr = np.concatenate(out_n).astype(int)
+    m_arr = np.concatenate(out_m)
+    total_mass = n_arr * m_arr + lim.head_mass_kg
+    feasible = total_mass <= lim.max_total_mass_kg * (1 + 1e-12)
+    margin = np.concatenate(out_margin)
+    passes = feasible & (margin >= 0)
+    best = None
+    if passes.any():
+        idx = np.nonzero(passes)[0]
+        order = np.lexsort((n_arr[idx], total_mass[idx]))
+        best = int(idx[order[0]])
+    return DesignSearchResult(
+        n_stages=n_arr,
+        plate_mass_kg=m_arr,
+        total_mass_kg=total_mass,
+        feasible=feasible,
+        passes=passes,
+        margin_db=margin,
+        isolation_frequency_hz=np.concatenate(out_iso),
+        isolation_db=float(level),
+        resonance_hz=np.concatenate(out_peak),
+        best_index=best,
+        requirement=description,
+        rubber=rub,
+        head_mass_kg=lim.head_mass_kg,
+    )
