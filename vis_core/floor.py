@@ -209,15 +209,17 @@ def psd_from_third_octave_rms(freq_hz, band_rms) -> np.ndarray:
 
 
 def third_octave_centres(f_min_hz: float = 1.0, f_max_hz: float = 80.0) -> np.ndarray:
-    """Exact base-2 one-third-octave centre frequencies f = 1000·2^(k/3) [Hz] within [f_min, f_max].
+    """Exact base-2 one-third-octave centres f = 1000·2^(k/3) [Hz] of the bands in [f_min, f_max].
 
-    (The nominal, rounded band names 1, 1.25, 1.6, 2, … Hz are within 1 % of these.)
+    A band counts when its centre lies within half a band (1/6 octave) of the range, so
+    that the nominal 1 Hz band (exact centre 0.977 Hz) belongs to 1–80 Hz: 20 bands.
+    (The nominal band names 1, 1.25, 1.6, 2, … Hz are within 2.5 % of these.)
     """
     lo = _v.positive_scalar("f_min_hz", f_min_hz)
     hi = _v.positive_scalar("f_max_hz", f_max_hz)
     if hi < lo:
         raise StackValueError("f_max_hz", f_max_hz, f"a frequency ≥ f_min_hz={lo:g}")
-    k = np.arange(np.ceil(3 * np.log2(lo / 1000.0) - 1e-9), np.floor(3 * np.log2(hi / 1000.0) + 1e-9) + 1)
+    k = np.arange(np.ceil(3 * np.log2(lo / 1000.0) - 0.5), np.floor(3 * np.log2(hi / 1000.0) + 0.5) + 1)
     return 1000.0 * 2.0 ** (k / 3.0)
 
 
