@@ -1,0 +1,531 @@
+"""Shared machinery for driving the dashboard in headless Chromium.
+
+Used by the browser tests (through ``conftest.py``), by ``benchmarks/bench_latency.py`` and by
+``scripts/make_screenshots.py``, so that all three see the page the same way: one ``panel serve``
+subprocess on a free 127.0.0.1 port, Debian's Chromium (Playwright cannot download its own here),
+a fixed 1400×900 viewport at device_scale_factor=1.
+
+How we know the page has updated: BokehJS calls every ``Document.on_change`` callback for each
+change event; events applied from the server carry ``sync === false`` (local widget edits carry
+``sync === true``).  ``install_change_hook`` records the server-applied ones with
+``performance.now()`` time stamps, and ``wait_for_update`` waits until at least one arrived after an
+action and then until the document has been quiet for a short while (one user action can produce
+several messages: widget echo, curve data, numbers, the plotly figure).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import io
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from dataclasses import dataclass, field
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+ARTIFACTS_DIR = REPO_ROOT / "test-artifacts"
+REFERENCE_DIR = Path(__file__).resolve().parent / "reference"
+
+#: The dashboard directory served by ``panel serve``; overridable to develop the harness itself
+#: against a throwaway app (``STM_VIS_APP_DIR=/tmp/x/app``).  Its basename is the URL path.
+APP_DIR = Path(os.environ.get("STM_VIS_APP_DIR", REPO_ROOT / "app")).resolve()
+
+VIEWPORT = {"width": 1400, "height": 900}
+
+CHROMIUM_ARGS = [
+    "--no-sandbox",  # we run as root in a container without user namespaces
+    "--enable-unsafe-swiftshader",  # WebGL on the CPU (plotly's 3D surface); Chrome >= 144 needs it
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    # Keep rendering deterministic and do not let a backgrounded page be throttled.
+    "--font-render-hinting=none",
+    "--disable-lcd-text",
+    "--disable-renderer-backgrounding",
+    "--disable-background-timer-throttling",
+    "--disable-backgrounding-occluded-windows",
+]
+
+
+def in_ci() -> bool:
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+def chromium_executable() -> str | None:
+    """``$STM_VIS_CHROMIUM``, else /usr/bin/chromium, else ``chromium`` on PATH (None if absent)."""
+    explicit = os.environ.get("STM_VIS_CHROMIUM")
+    if explicit:
+        return explicit if Path(explicit).is_file() else None
+    for candidate in ("/usr/bin/chromium", shutil.which("chromium"), shutil.which("chromium-browser")):
+        if candidate and Path(candidate).is_file():
+            return candidate
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# The panel server subprocess
+# --------------------------------------------------------------------------------------------
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    """Ask Linux to SIGTERM the server if the process that started it dies (even by SIGKILL)."""
+    os.setsid()
+    with contextlib.suppress(Exception):
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+@dataclass
+class PanelServer:
+    app_dir: Path = APP_DIR
+    port: int = 0
+    log_path: Path | None = None
+    process: subprocess.Popen | None = None
+    _log: io.IOBase | None = field(default=None, repr=False)
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}/{self.app_dir.name}"
+
+    def start(self, timeout: float = 90.0) -> "PanelServer":
+        if not (self.app_dir / "main.py").is_file() and not self.app_dir.with_suffix(".py").is_file():
+            raise RuntimeError(f"no dashboard to serve: {self.app_dir}/main.py does not exist")
+        self.port = self.port or free_port()
+        ARTIFACTS_DIR.mkdir(exist_ok=True)
+        self.log_path = self.log_path or ARTIFACTS_DIR / f"panel-serve-{self.port}.log"
+        self._log = open(self.log_path, "wb")
+        cmd = [
+            sys.executable, "-m", "panel", "serve", str(self.app_dir),
+            "--port", str(self.port), "--address", "127.0.0.1",
+            "--allow-websocket-origin", f"127.0.0.1:{self.port}",
+            # Pages of finished tests close their websocket; free their sessions promptly.
+            "--check-unused-sessions", "2000", "--unused-session-lifetime", "5000",
+        ]
+        env = dict(os.environ, PYTHONUNBUFFERED="1", BOKEH_BROWSER="none")
+        self.process = subprocess.Popen(
+            cmd, cwd=self.app_dir.parent, stdout=self._log, stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL, env=env, preexec_fn=_die_with_parent,
+        )
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"panel serve exited with {self.process.returncode}:\n{self.log_text()}")
+            try:
+                with urllib.request.urlopen(self.url, timeout=5) as resp:
+                    if resp.status == 200:
+                        return self
+            except (urllib.error.URLError, ConnectionError, TimeoutError, OSError):
+                pass
+            time.sleep(0.25)
+        self.stop()
+        raise RuntimeError(f"panel serve not ready at {self.url} after {timeout:.0f} s:\n{self.log_text()}")
+
+    def log_text(self, tail: int = 4000) -> str:
+        if self.log_path and self.log_path.exists():
+            return self.log_path.read_text(errors="replace")[-tail:]
+        return ""
+
+    def stop(self) -> None:
+        proc, self.process = self.process, None
+        if proc is not None and proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(timeout=10)
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+    def __enter__(self) -> "PanelServer":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+# --------------------------------------------------------------------------------------------
+# The browser
+# --------------------------------------------------------------------------------------------
+
+def launch_chromium(playwright, executable: str | None = None):
+    executable = executable or chromium_executable()
+    if executable is None:
+        raise RuntimeError(
+            "Chromium not found: install Debian's browser (apt-get install -y chromium) "
+            "or set STM_VIS_CHROMIUM=/path/to/chromium"
+        )
+    return playwright.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS, headless=True)
+
+
+def new_context(browser, viewport: dict | None = None):
+    return browser.new_context(
+        viewport=viewport or VIEWPORT,
+        device_scale_factor=1,
+        reduced_motion="reduce",
+        color_scheme="light",
+        locale="en-US",
+        timezone_id="UTC",
+    )
+
+
+class ConsoleLog:
+    """Collects console messages and uncaught page errors of one page."""
+
+    # Messages that are not errors of our app (none known yet; add with a reason).
+    IGNORED: tuple[str, ...] = ()
+
+    def __init__(self, page):
+        self.messages: list[tuple[str, str]] = []
+        self.page_errors: list[str] = []
+        page.on("console", lambda m: self.messages.append((m.type, m.text)))
+        page.on("pageerror", lambda e: self.page_errors.append(f"{e.name}: {e.message}\n{e.stack or ''}"))
+
+    def errors(self) -> list[str]:
+        errs = [text for kind, text in self.messages if kind == "error"]
+        errs = [e for e in errs if not any(i in e for i in self.IGNORED)]
+        return errs + self.page_errors
+
+    def saw(self, fragment: str) -> bool:
+        return any(fragment in text for _, text in self.messages)
+
+
+_HOOK_JS = """
+() => {
+  if (window.__stm) return true;
+  if (!(window.Bokeh && Bokeh.documents && Bokeh.documents.length)) return false;
+  const st = window.__stm = {count: 0, last: performance.now(), events: [], keydown: [], plotly: []};
+  Bokeh.documents[0].on_change((ev) => {
+    if (ev.sync !== false) return;        // only changes applied from the server
+    const t = performance.now();
+    st.count += 1; st.last = t;
+    const rec = {t, frame: null, attr: ev.attr || null,
+                 type: ev.model ? ev.model.type : ev.constructor.name,
+                 name: ev.model ? (ev.model.name || null) : null, id: ev.model ? ev.model.id : null};
+    st.events.push(rec);
+    // BokehJS repaints in an animation frame after the data change; the second frame callback
+    // runs once that frame has been produced: our "redrawn" time stamp.
+    requestAnimationFrame(() => requestAnimationFrame(() => { rec.frame = performance.now(); }));
+    if (st.events.length > 4000) st.events.splice(0, 2000);
+  });
+  const stamp = (e) => st.keydown.push({t: performance.now(), kind: e.type, key: e.key || null});
+  document.addEventListener('keydown', stamp, true);
+  document.addEventListener('pointerup', stamp, true);
+  return true;
+}
+"""
+
+
+def install_change_hook(page) -> None:
+    page.wait_for_function(_HOOK_JS, timeout=30_000)
+
+
+_PLOTLY_HOOK_JS = """
+(gd) => {
+  if (gd.__stmHooked) return;
+  gd.__stmHooked = true;
+  gd.on('plotly_afterplot', () => {
+    const rec = {t: performance.now(), frame: null};
+    window.__stm.plotly.push(rec);
+    window.__stm.last = Math.max(window.__stm.last, rec.t);
+    requestAnimationFrame(() => requestAnimationFrame(() => { rec.frame = performance.now(); }));
+  });
+}
+"""
+
+
+def install_plotly_hook(page, selector: str = ".js-plotly-plot") -> None:
+    """Record each ``plotly_afterplot`` of the plotly graph(s) matching ``selector``."""
+    loc = page.locator(selector)
+    loc.first.wait_for(state="attached")
+    for i in range(loc.count()):
+        loc.nth(i).evaluate(_PLOTLY_HOOK_JS)
+
+
+def change_count(page) -> int:
+    return page.evaluate("window.__stm.count")
+
+
+def wait_for_quiet(page, quiet_ms: int = 300, timeout_ms: int = 20_000) -> None:
+    """Wait until no server change arrived for ``quiet_ms`` and two animation frames have passed."""
+    page.wait_for_function(
+        "(q) => window.__stm && (performance.now() - window.__stm.last) > q",
+        arg=quiet_ms, timeout=timeout_ms, polling=50,
+    )
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+
+
+def wait_for_update(page, action, *, quiet_ms: int = 300, timeout_ms: int = 20_000):
+    """Run ``action()``, wait for at least one server change, then for quiet. Returns the events."""
+    before = change_count(page)
+    n_events_before = page.evaluate("window.__stm.events.length")
+    action()
+    page.wait_for_function("(n) => window.__stm.count > n", arg=before, timeout=timeout_ms, polling=20)
+    wait_for_quiet(page, quiet_ms=quiet_ms, timeout_ms=timeout_ms)
+    return page.evaluate("(k) => window.__stm.events.slice(k)", n_events_before)
+
+
+# --------------------------------------------------------------------------------------------
+# The dashboard's own "update finished" protocol (app/README_TESTING.md): `.app-status-inner`
+# carries data-revision (accepted design changes), data-errors (refused inputs), data-busy.
+# --------------------------------------------------------------------------------------------
+
+_DEEP_QUERY_JS = """
+window.__stmDeepQuery = window.__stmDeepQuery || function (sel, root) {
+  root = root || document;
+  const hit = root.querySelector(sel);
+  if (hit) return hit;
+  for (const el of root.querySelectorAll('*')) {
+    if (el.shadowRoot) { const r = window.__stmDeepQuery(sel, el.shadowRoot); if (r) return r; }
+  }
+  return null;
+};
+"""
+
+STATUS_SELECTOR = ".app-status-inner"
+
+
+def status(page) -> dict:
+    """The data-* attributes of the dashboard's status element (ints where numeric)."""
+    raw = page.locator(STATUS_SELECTOR).first.evaluate("(el) => Object.assign({}, el.dataset)")
+    return {k: (int(v) if v.lstrip("-").isdigit() else v) for k, v in raw.items()}
+
+
+def wait_for_revision(page, action, *, timeout_ms: int = 30_000, quiet_ms: int = 200) -> dict:
+    """Run ``action`` (one design change), wait until the revision grew and no view is busy."""
+    before = status(page)
+    action()
+    page.evaluate(_DEEP_QUERY_JS)
+    page.wait_for_function(
+        """(r0) => { const el = window.__stmDeepQuery('.app-status-inner');
+                     return el && Number(el.dataset.revision) > r0 && el.dataset.busy === 'false'; }""",
+        arg=before["revision"], timeout=timeout_ms, polling=25,
+    )
+    wait_for_quiet(page, quiet_ms=quiet_ms, timeout_ms=timeout_ms)
+    return status(page)
+
+
+def wait_for_refusal(page, action, *, timeout_ms: int = 30_000, quiet_ms: int = 200) -> dict:
+    """Run ``action`` (an input the app must refuse), wait until data-errors grew."""
+    before = status(page)
+    action()
+    page.evaluate(_DEEP_QUERY_JS)
+    page.wait_for_function(
+        """(e0) => { const el = window.__stmDeepQuery('.app-status-inner');
+                     return el && Number(el.dataset.errors) > e0; }""",
+        arg=before["errors"], timeout=timeout_ms, polling=25,
+    )
+    wait_for_quiet(page, quiet_ms=quiet_ms, timeout_ms=timeout_ms)
+    return status(page)
+
+
+def open_dashboard(page, url: str, *, timeout_ms: int = 60_000) -> None:
+    """Load the page and wait until Bokeh rendered everything and the server has gone quiet."""
+    page.goto(url, wait_until="load", timeout=timeout_ms)
+    page.wait_for_function(
+        "() => window.Bokeh && Bokeh.documents && Bokeh.documents.length > 0 && Bokeh.documents[0].is_idle",
+        timeout=timeout_ms, polling=50,
+    )
+    install_change_hook(page)
+    page.locator(STATUS_SELECTOR).first.wait_for(state="attached", timeout=timeout_ms)
+    page.evaluate(_DEEP_QUERY_JS)
+    page.wait_for_function(
+        "() => { const el = window.__stmDeepQuery('.app-status-inner'); return el && el.dataset.busy === 'false'; }",
+        timeout=timeout_ms, polling=50,
+    )
+    wait_for_quiet(page, quiet_ms=500, timeout_ms=timeout_ms)
+
+
+# --------------------------------------------------------------------------------------------
+# Reading what the page shows
+# --------------------------------------------------------------------------------------------
+
+SOURCES_JS = """
+() => {
+  const out = [];
+  for (const m of Bokeh.documents[0].all_models) {
+    if (m.type !== 'ColumnDataSource') continue;
+    const data = {};
+    for (const [k, v] of (m.data instanceof Map ? m.data.entries() : Object.entries(m.data))) {
+      data[k] = Array.from(v, (x) => (typeof x === 'number' ? x : Number(x)));
+    }
+    out.push({id: m.id, name: m.name, tags: m.tags, data});
+  }
+  return out;
+}
+"""
+
+
+def column_data_sources(page) -> list[dict]:
+    """Every ColumnDataSource in the page as {id, name, tags, data: {column: [floats]}}."""
+    return page.evaluate(SOURCES_JS)
+
+
+SOURCE_BY_NAME_JS = """
+(name) => {
+  const m = Bokeh.documents[0].get_model_by_name(name);
+  if (!m) return null;
+  const data = {};
+  for (const [k, v] of (m.data instanceof Map ? m.data.entries() : Object.entries(m.data))) {
+    data[k] = Array.from(v, (x) => (typeof x === 'number' || x === null ? x : (typeof x === 'string' ? x : Number(x))));
+  }
+  return data;
+}
+"""
+
+
+def source_data(page, name: str) -> dict | None:
+    """Columns of the ColumnDataSource called ``name`` (None if there is none)."""
+    return page.evaluate(SOURCE_BY_NAME_JS, name)
+
+
+PLOTLY_JS = """
+(gd) => ({
+  data: (gd.data || []).map((t) => ({type: t.type, name: t.name || null,
+    x: t.x ? Array.from(t.x).flat(Infinity).map(Number) : null,
+    y: t.y ? Array.from(t.y).flat(Infinity).map(Number) : null,
+    z: t.z ? Array.from(t.z, (row) => Array.from(row, Number)) : null})),
+  layout: JSON.parse(JSON.stringify(gd.layout || {})),
+})
+"""
+
+
+def plotly_figure(page, selector: str = ".js-plotly-plot") -> dict:
+    return page.locator(selector).first.evaluate(PLOTLY_JS)
+
+
+FREEZE_CSS = """
+*, *::before, *::after {
+  transition: none !important; animation: none !important; caret-color: transparent !important;
+  scroll-behavior: auto !important;
+}
+"""
+
+
+def settle_for_screenshot(page) -> None:
+    """Park the mouse, remove focus and motion, wait for fonts, quiet and two frames."""
+    page.mouse.move(0, 0)
+    page.evaluate("() => document.activeElement && document.activeElement.blur && document.activeElement.blur()")
+    page.add_style_tag(content=FREEZE_CSS)
+    page.evaluate("() => document.fonts.ready")
+    wait_for_quiet(page, quiet_ms=500)
+
+
+# --------------------------------------------------------------------------------------------
+# Image comparison
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class ImageDiff:
+    differing_pixels: int
+    total_pixels: int
+    size_matches: bool
+    diff_image: object | None  # PIL.Image
+
+    @property
+    def fraction(self) -> float:
+        return self.differing_pixels / self.total_pixels if self.total_pixels else 1.0
+
+
+def compare_images(actual_png: bytes | Path, reference_png: bytes | Path, *, threshold: float) -> ImageDiff:
+    """pixelmatch (YIQ distance ``threshold`` in 0..1, anti-aliased pixels not counted)."""
+    from PIL import Image
+    from pixelmatch.contrib.PIL import pixelmatch
+
+    def _open(x):
+        return Image.open(io.BytesIO(x) if isinstance(x, (bytes, bytearray)) else x).convert("RGBA")
+
+    actual, reference = _open(actual_png), _open(reference_png)
+    if actual.size != reference.size:
+        return ImageDiff(actual.size[0] * actual.size[1], actual.size[0] * actual.size[1], False, None)
+    diff = Image.new("RGBA", actual.size)
+    n = pixelmatch(actual, reference, diff, threshold=threshold, includeAA=False)
+    return ImageDiff(n, actual.size[0] * actual.size[1], True, diff)
+
+
+def nonblank_fraction(png: bytes, background=(255, 255, 255)) -> float:
+    """Fraction of pixels that differ from a flat background (and from fully transparent)."""
+    from PIL import Image, ImageChops
+
+    img = Image.open(io.BytesIO(png)).convert("RGB")
+    bg = Image.new("RGB", img.size, background)
+    diff = ImageChops.difference(img, bg).convert("L").point(lambda v: 255 if v > 16 else 0)
+    hist = diff.histogram()
+    return hist[255] / (img.size[0] * img.size[1])
+
+
+# --------------------------------------------------------------------------------------------
+# Driving the controls (css class names from app/README_TESTING.md)
+# --------------------------------------------------------------------------------------------
+
+def slider_handle(page, css_class: str, handle: int = 0):
+    return page.locator(f".{css_class} .noUi-handle").nth(handle)
+
+
+def press_slider(page, css_class: str, key: str = "ArrowRight", handle: int = 0, times: int = 1) -> None:
+    """Move a noUiSlider handle with the keyboard (each press is a release: value_throttled)."""
+    h = slider_handle(page, css_class, handle)
+    h.focus()
+    for _ in range(times):
+        h.press(key)
+
+
+def entry_input(page, css_class: str):
+    return page.locator(f".{css_class} input").first
+
+
+def fill_entry(page, css_class: str, text: str) -> None:
+    """Type ``text`` into a Panel text/number entry and commit it with Enter."""
+    box = entry_input(page, css_class)
+    box.click()
+    box.fill(text)
+    box.press("Enter")
+
+
+def entry_value(page, css_class: str) -> str:
+    return entry_input(page, css_class).input_value()
+
+
+def select_option(page, css_class: str, value: str) -> None:
+    page.locator(f".{css_class} select").first.select_option(value)
+
+
+# --------------------------------------------------------------------------------------------
+# Screenshots of a preset case (shared by the screenshot tests and scripts/make_screenshots.py)
+# --------------------------------------------------------------------------------------------
+
+#: Elements whose content is not part of the picture we compare (they are painted over in a flat
+#: colour): the status line shows revision counters, which depend on how we got to the state.
+SCREENSHOT_MASKS = (".app-status",)
+
+
+def show_preset(page, case_id: str) -> None:
+    """Choose a paper case in the preset selector and wait until every view has drawn it."""
+    if page.locator(".ctl-preset select").first.input_value() == case_id:
+        return
+    wait_for_revision(page, lambda: select_option(page, "ctl-preset", case_id))
+
+
+def capture(page, *, full_page: bool = True, masks=SCREENSHOT_MASKS) -> bytes:
+    """A PNG of the settled page: no animations, hidden caret, mouse parked, fonts loaded."""
+    settle_for_screenshot(page)
+    mask = [page.locator(m) for m in masks if page.locator(m).count()]
+    return page.screenshot(full_page=full_page, animations="disabled", caret="hide",
+                           mask=mask, mask_color="#888888", scale="css")

@@ -1,0 +1,150 @@
+"""Session fixtures for the browser tests: one ``panel serve app`` subprocess and one headless
+Chromium per session, a fresh browser context + page per test (pytest-playwright is not used: it
+would try to find Playwright's own downloaded browsers, which cannot be fetched here).
+
+These tests never skip in CI (``CI`` set to anything but ''/0/false): a missing Chromium, a missing
+Playwright or a missing dashboard is a failure there, and any skip of a ``browser`` test is turned
+into a failure by ``pytest_runtest_makereport`` below.  Locally they skip with the reason.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+# The harness is shared with benchmarks/ and scripts/, which import it by path, too.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import browser_harness as bh  # noqa: E402
+
+
+def _unavailable(reason: str):
+    if bh.in_ci():
+        pytest.fail(f"browser tests cannot run in CI: {reason}", pytrace=False)
+    pytest.skip(reason)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    setattr(item, f"rep_{report.when}", report)
+    if report.skipped and bh.in_ci() and item.get_closest_marker("browser") is not None:
+        report.outcome = "failed"
+        report.longrepr = f"browser tests must not skip in CI, but this one skipped: {report.longrepr}"
+
+
+@pytest.fixture(scope="session")
+def chromium_path() -> str:
+    path = bh.chromium_executable()
+    if path is None:
+        _unavailable(
+            "Chromium not found (looked at $STM_VIS_CHROMIUM, /usr/bin/chromium, PATH); "
+            "install it with `apt-get install -y chromium`"
+        )
+    return path
+
+
+@pytest.fixture(scope="session")
+def playwright_instance():
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        _unavailable(f"playwright is not installed ({exc}); pip install -e '.[test]'")
+    with sync_playwright() as pw:
+        yield pw
+
+
+@pytest.fixture(scope="session")
+def browser(playwright_instance, chromium_path):
+    b = bh.launch_chromium(playwright_instance, chromium_path)
+    yield b
+    b.close()
+
+
+@pytest.fixture(scope="session")
+def dashboard_server():
+    if not (bh.APP_DIR / "main.py").is_file():
+        _unavailable(f"the dashboard {bh.APP_DIR}/main.py does not exist")
+    server = bh.PanelServer(app_dir=bh.APP_DIR)
+    try:
+        server.start()
+    except Exception:
+        server.stop()
+        raise
+    yield server
+    server.stop()
+
+
+@dataclass
+class Dashboard:
+    """One open dashboard page and what it logged."""
+
+    page: object
+    console: bh.ConsoleLog
+    url: str
+    allow_console_errors: bool = False
+    notes: list[str] = field(default_factory=list)
+
+    def update(self, action, **kw):
+        """Run ``action`` and wait until the server's reply has been applied and drawn."""
+        return bh.wait_for_update(self.page, action, **kw)
+
+    def change(self, action, **kw) -> dict:
+        """Run ``action`` (an accepted design change) and wait until every view has drawn it."""
+        return bh.wait_for_revision(self.page, action, **kw)
+
+    def refuse(self, action, **kw) -> dict:
+        """Run ``action`` (an input that must be refused) and wait until the refusal is counted."""
+        return bh.wait_for_refusal(self.page, action, **kw)
+
+    def status(self) -> dict:
+        return bh.status(self.page)
+
+    def source(self, name: str) -> dict | None:
+        return bh.source_data(self.page, name)
+
+    def sources(self):
+        return bh.column_data_sources(self.page)
+
+    def plotly(self):
+        return bh.plotly_figure(self.page)
+
+
+def _safe_name(nodeid: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", nodeid)[-150:]
+
+
+@pytest.fixture
+def context(browser, request):
+    ctx = bh.new_context(browser)
+    yield ctx
+    ctx.close()
+
+
+@pytest.fixture
+def dashboard(context, dashboard_server, request):
+    page = context.new_page()
+    page.set_default_timeout(20_000)
+    console = bh.ConsoleLog(page)
+    bh.open_dashboard(page, dashboard_server.url)
+    dash = Dashboard(page=page, console=console, url=dashboard_server.url)
+    yield dash
+    rep = getattr(request.node, "rep_call", None)
+    if rep is not None and rep.failed:
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        stem = bh.ARTIFACTS_DIR / _safe_name(request.node.nodeid)
+        try:
+            page.screenshot(path=f"{stem}.failure.png")
+        except Exception:  # the page may be gone; the failure itself is what matters
+            pass
+        (bh.ARTIFACTS_DIR / f"{stem.name}.console.txt").write_text(
+            "\n".join(f"{k}: {t}" for k, t in console.messages) + "\n" + "\n".join(console.page_errors)
+        )
+    errors = [] if dash.allow_console_errors else console.errors()
+    page.close()
+    if errors and rep is not None and rep.passed:
+        pytest.fail("the page logged errors:\n" + "\n".join(errors), pytrace=False)
