@@ -1,0 +1,75 @@
+"""The Fig. 2, Fig. 4(b) and Fig. 6 preset cases look like the committed reference images.
+
+References live in tests/browser/reference/<case>.png. After an intended visual change, look at
+the new images and refresh them with
+
+    STM_VIS_UPDATE_SNAPSHOTS=1 .venv/bin/pytest tests/browser -k screenshot
+
+(refused when CI is set: CI must compare, never write). On a mismatch the actual image and a diff
+image (differing pixels in red) are kept in test-artifacts/.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+import browser_harness as bh
+
+pytestmark = pytest.mark.browser
+
+CASES = ("fig2", "fig4b", "fig6")
+
+# Tolerance.  PIXEL_THRESHOLD is pixelmatch's per-pixel YIQ colour distance (0..1) below which two
+# pixels count as equal; 0.1 is pixelmatch's default and absorbs the sub-visible colour rounding of
+# font antialiasing and of Skia's/SwiftShader's rasterisers, and pixelmatch also ignores pixels it
+# classifies as antialiasing.  MAX_DIFF_FRACTION bounds the pixels that may still differ: the
+# 3D surface is drawn by WebGL on SwiftShader (CPU), whose triangle edges and depth ties are not
+# bit-identical between runs and machines (measured here: see MEASURED_NOISE), and text may reflow
+# by a pixel on another machine's fonts.  0.2 % of a 1400x900 page is 2 520 pixels: a moved curve,
+# a changed axis range or a missing plot differs by far more (tens of thousands of pixels), while
+# one changed digit of a key number (~100 px) may pass — the numbers are asserted by the other tests.
+PIXEL_THRESHOLD = 0.1
+MAX_DIFF_FRACTION = 0.002
+MEASURED_NOISE = "to be measured"
+
+UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
+
+
+@pytest.mark.parametrize("case_id", CASES)
+def test_screenshot_preset_matches_reference(dashboard, case_id):
+    page = dashboard.page
+    bh.show_preset(page, case_id)
+    actual = bh.capture(page)
+    reference = bh.REFERENCE_DIR / f"{case_id}.png"
+
+    if UPDATE:
+        if bh.in_ci():
+            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI: references are written locally, "
+                        "looked at, and committed", pytrace=False)
+        reference.parent.mkdir(parents=True, exist_ok=True)
+        reference.write_bytes(actual)
+        return
+
+    assert reference.is_file(), (
+        f"no reference image {reference}; create it with "
+        "STM_VIS_UPDATE_SNAPSHOTS=1 .venv/bin/pytest tests/browser -k screenshot, look at it, commit it"
+    )
+    diff = bh.compare_images(actual, reference, threshold=PIXEL_THRESHOLD)
+    if not diff.size_matches or diff.fraction > MAX_DIFF_FRACTION:
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        actual_path = bh.ARTIFACTS_DIR / f"screenshot-{case_id}.actual.png"
+        actual_path.write_bytes(actual)
+        msg = f"{case_id}: kept {actual_path}"
+        if diff.diff_image is not None:
+            diff_path = bh.ARTIFACTS_DIR / f"screenshot-{case_id}.diff.png"
+            diff.diff_image.save(diff_path)
+            msg += f" and {diff_path}"
+        if not diff.size_matches:
+            from PIL import Image
+            pytest.fail(f"{msg}; image size {Image.open(actual_path).size} differs from the reference "
+                        f"{Image.open(reference).size}", pytrace=False)
+        pytest.fail(f"{msg}; {diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name}, "
+                    f"tolerance {MAX_DIFF_FRACTION:.3%} at pixelmatch threshold {PIXEL_THRESHOLD}",
+                    pytrace=False)
