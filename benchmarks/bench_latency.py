@@ -1,0 +1,168 @@
+"""Interaction latency of the dashboard in headless Chromium on this machine.
+
+Measures, for keyboard releases of a slider (each arrow-key press on a noUiSlider handle is one
+"release": Panel's ``value_throttled`` fires), the time from the ``keydown`` event in the page to
+
+* the Bode curve redrawn: the server's new data for ``bode-src-0`` applied by BokehJS
+  (``Document.on_change``), and the second animation frame after it (the frame that shows it);
+* the 3D surface redrawn: the first ``plotly_afterplot`` of the surface after the server updated
+  the Plotly model, and the second animation frame after it (gl-plot3d draws in a frame).
+
+Both clocks are the page's ``performance.now()``, so Python/Playwright overhead is not included.
+Every release waits for the whole dashboard to go quiet before the next one, so releases do not
+queue behind each other.
+
+Goals (issue 3): Bode p50 <= 150 ms, p95 <= 300 ms; surface p50 <= 500 ms (default grid).
+
+    .venv/bin/python benchmarks/bench_latency.py              # 40 releases of the mass slider
+    .venv/bin/python benchmarks/bench_latency.py --releases 60 --slider ctl-mass --json out.json
+
+Exit status 1 if a goal is missed (so CI can run it as a check), 2 if the measurement failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "browser"))
+import browser_harness as bh  # noqa: E402
+
+GOALS_MS = {"bode_p50": 150.0, "bode_p95": 300.0, "surface_p50": 500.0}
+
+
+def percentile(values, q):
+    """Linear-interpolated percentile (numpy's default method) of a non-empty list."""
+    xs = sorted(values)
+    pos = (len(xs) - 1) * q / 100.0
+    lo = int(pos)
+    hi = min(lo + 1, len(xs) - 1)
+    return xs[lo] + (xs[hi] - xs[lo]) * (pos - lo)
+
+
+def measure(page, slider: str, releases: int, bode_source: str, surface_selector: str, timeout_ms: int):
+    bh.install_plotly_hook(page, surface_selector)
+    samples = []
+    handle = bh.slider_handle(page, slider)
+    handle.focus()
+    # Alternate directions so the handle never runs into an end of the slider.
+    keys = ["ArrowRight", "ArrowLeft"]
+    for i in range(releases + 2):  # the first two are warm-up (JIT, first plotly.react)
+        key = keys[(i // 2) % 2]
+        n_ev = page.evaluate("window.__stm.events.length")
+        n_pl = page.evaluate("window.__stm.plotly.length")
+        n_kd = page.evaluate("window.__stm.keydown.length")
+        handle.press(key)
+        got = page.wait_for_function(
+            """([nEv, nPl, nKd, name]) => {
+                 const st = window.__stm;
+                 const kd = st.keydown.slice(nKd).find((k) => k.kind === 'keydown');
+                 if (!kd) return null;
+                 const bode = st.events.slice(nEv).find((e) => e.name === name && e.t >= kd.t);
+                 // plotly also fires afterplot on relayouts; take the first one after the
+                 // server's update of the Plotly model itself.
+                 const pm = st.events.slice(nEv).find((e) => e.t >= kd.t && /plotly/i.test(e.type || ''));
+                 if (!pm) return null;
+                 const surf = st.plotly.slice(nPl).find((e) => e.t >= pm.t);
+                 if (!bode || !surf || bode.frame === null || surf.frame === null) return null;
+                 return {kd: kd.t, bode: bode.t, bode_frame: bode.frame, surf: surf.t, surf_frame: surf.frame};
+               }""",
+            arg=[n_ev, n_pl, n_kd, bode_source], timeout=timeout_ms, polling="raf",
+        ).json_value()
+        bh.wait_for_quiet(page, quiet_ms=250, timeout_ms=timeout_ms)
+        if i >= 2:
+            samples.append({
+                "bode_data_ms": got["bode"] - got["kd"],
+                "bode_ms": got["bode_frame"] - got["kd"],
+                "surface_data_ms": got["surf"] - got["kd"],
+                "surface_ms": got["surf_frame"] - got["kd"],
+            })
+    return samples
+
+
+def report(samples, meta) -> dict:
+    col = lambda k: [s[k] for s in samples]  # noqa: E731
+    res = {
+        "bode_data_p50": percentile(col("bode_data_ms"), 50),
+        "bode_p50": percentile(col("bode_ms"), 50),
+        "bode_p95": percentile(col("bode_ms"), 95),
+        "bode_max": max(col("bode_ms")),
+        "surface_data_p50": percentile(col("surface_data_ms"), 50),
+        "surface_p50": percentile(col("surface_ms"), 50),
+        "surface_p95": percentile(col("surface_ms"), 95),
+    }
+    rows = [
+        ("slider release -> Bode data applied", "p50", res["bode_data_p50"], None),
+        ("slider release -> Bode redrawn (+2 frames)", "p50", res["bode_p50"], GOALS_MS["bode_p50"]),
+        ("slider release -> Bode redrawn (+2 frames)", "p95", res["bode_p95"], GOALS_MS["bode_p95"]),
+        ("slider release -> Bode redrawn (+2 frames)", "max", res["bode_max"], None),
+        ("slider release -> surface afterplot", "p50", res["surface_data_p50"], None),
+        ("slider release -> surface redrawn (+2 frames)", "p50", res["surface_p50"], GOALS_MS["surface_p50"]),
+        ("slider release -> surface redrawn (+2 frames)", "p95", res["surface_p95"], None),
+    ]
+    print(f"\nInteraction latency, headless Chromium {meta['browser']}, {meta['releases']} releases of "
+          f"`{meta['slider']}` (keyboard), {meta['cpus']} CPUs")
+    print(f"{'measurement':<48} {'stat':>4} {'measured':>10} {'goal':>9}  result")
+    print("-" * 84)
+    ok_all = True
+    for name, stat, val, goal in rows:
+        if goal is None:
+            verdict, goal_s = "", "-"
+        else:
+            ok = val <= goal
+            ok_all &= ok
+            verdict, goal_s = ("ok" if ok else "MISSED"), f"<={goal:.0f} ms"
+        print(f"{name:<48} {stat:>4} {val:>7.1f} ms {goal_s:>9}  {verdict}")
+    print("-" * 84)
+    print("all goals met" if ok_all else "some goals MISSED")
+    res["goals_met"] = ok_all
+    return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--releases", type=int, default=40, help="measured releases (>= 30; default 40)")
+    ap.add_argument("--slider", default="ctl-mass",
+                    help="css class of the slider to move (default ctl-mass: it changes Bode and surface)")
+    ap.add_argument("--bode-source", default="bode-src-0", help="Bokeh name of the Bode top-stage source")
+    ap.add_argument("--surface", default=".plot-surface3d .js-plotly-plot", help="selector of the plotly surface")
+    ap.add_argument("--timeout-ms", type=int, default=30_000)
+    ap.add_argument("--json", type=Path, help="also write samples and results here")
+    args = ap.parse_args(argv)
+    if args.releases < 30:
+        ap.error("--releases must be >= 30 for a meaningful p95")
+
+    import os
+    from playwright.sync_api import sync_playwright
+
+    with bh.PanelServer() as server, sync_playwright() as pw:
+        browser = bh.launch_chromium(pw)
+        try:
+            ctx = bh.new_context(browser)
+            page = ctx.new_page()
+            console = bh.ConsoleLog(page)
+            bh.open_dashboard(page, server.url)
+            t0 = time.monotonic()
+            samples = measure(page, args.slider, args.releases, args.bode_source, args.surface, args.timeout_ms)
+            meta = {"browser": browser.version, "releases": len(samples), "slider": args.slider,
+                    "cpus": os.cpu_count(), "wall_s": round(time.monotonic() - t0, 1)}
+            res = report(samples, meta)
+            if console.errors():
+                print("page errors during the benchmark:\n" + "\n".join(console.errors()), file=sys.stderr)
+            if args.json:
+                args.json.write_text(json.dumps({"meta": meta, "results": res, "samples": samples}, indent=1))
+        finally:
+            browser.close()
+    return 0 if res["goals_met"] else 1
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except Exception as exc:  # a failed measurement is not a missed goal
+        print(f"benchmark failed: {exc!r}", file=sys.stderr)
+        sys.exit(2)
