@@ -226,13 +226,15 @@ def _parse_column_name(name: str, meta: dict, line: int):
             unit_tokens.append(tok)
     if not unit_tokens:
         return
-    candidate = "".join(unit_tokens)
-    if candidate.startswith("(") and candidate.endswith(")") and candidate.count("(") == 1:
-        candidate = candidate[1:-1]
-    if _lookup_unit(candidate, None) is not None:
-        _set(meta, "unit", candidate, line, "column name")
-    else:
-        meta.setdefault("unit_candidate", (candidate, f"column name, line {line}"))
+    def strip_parens(t):
+        return t[1:-1] if t.startswith("(") and t.endswith(")") and t.count("(") == 1 else t
+
+    candidates = [strip_parens(t) for t in unit_tokens] + [strip_parens("".join(unit_tokens))]
+    for candidate in candidates:
+        if _lookup_unit(candidate, None) is not None:
+            _set(meta, "unit", candidate, line, "column name")
+            return
+    meta.setdefault("unit_candidate", (candidates[-1], f"column name, line {line}"))
 
 
 def _parse_number(cell: str, line: int, column: str) -> float:
