@@ -1,0 +1,53 @@
+# stm-vis dashboard: `panel serve app` on 0.0.0.0:5006 (deploy/README.md explains the options).
+#
+#   docker build -t stm-vis .
+#   docker run --rm -p 5006:5006 -e STM_VIS_ALLOWED_ORIGINS=localhost:5006 stm-vis
+#
+# Two stages: the build stage installs the locked dependencies into /opt/venv and builds
+# vis_core's wheel (setuptools stays there); the runtime stage copies only /opt/venv and app/.
+
+FROM python:3.12-slim AS build
+
+ENV PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1 \
+    PYTHONDONTWRITEBYTECODE=1
+
+COPY deploy/requirements-lock.txt deploy/build-requirements.txt /tmp/locks/
+# --no-deps: the lock is complete, so nothing unpinned can slip in; wheels only, no compilers.
+RUN python -m venv /opt/venv \
+    && /opt/venv/bin/pip install --no-deps --only-binary=:all: -r /tmp/locks/requirements-lock.txt \
+    && pip install --no-deps --only-binary=:all: -r /tmp/locks/build-requirements.txt
+
+WORKDIR /src
+COPY pyproject.toml README.md ./
+COPY vis_core ./vis_core
+RUN pip wheel --no-deps --no-build-isolation --wheel-dir /tmp/wheels . \
+    && /opt/venv/bin/pip install --no-deps /tmp/wheels/*.whl
+
+
+FROM python:3.12-slim
+
+# BOKEH_RESOURCES=server: BokehJS and every extension are served by the app itself from
+# /static, never from a CDN (the lab network may have no internet).
+ENV PATH=/opt/venv/bin:$PATH \
+    PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    BOKEH_RESOURCES=server \
+    STM_VIS_ADDRESS=0.0.0.0 \
+    STM_VIS_PORT=5006
+
+RUN useradd --system --uid 10001 --user-group --create-home --shell /usr/sbin/nologin stmvis
+
+COPY --from=build /opt/venv /opt/venv
+WORKDIR /srv/stm-vis
+COPY app ./app
+COPY deploy/serve.sh /usr/local/bin/stm-vis-serve
+COPY deploy/healthcheck.py /usr/local/bin/stm-vis-healthcheck
+
+USER 10001:10001
+EXPOSE 5006
+
+HEALTHCHECK --interval=30s --timeout=5s --start-period=30s --retries=3 \
+    CMD ["python", "/usr/local/bin/stm-vis-healthcheck"]
+
+ENTRYPOINT ["sh", "/usr/local/bin/stm-vis-serve"]

@@ -1,0 +1,93 @@
+"""Fixtures of the deployment tests: local panel servers, a probe app, nginx, a TLS cert.
+
+Everything listens on 127.0.0.1 (free ports), runs as child processes and is stopped at the
+end of its fixture. Helpers and the probe app's source are in deploy_support.py.
+"""
+
+from __future__ import annotations
+
+import os
+import ssl
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from benchmarks.load import Server, free_port, start_server, wait_http_ok
+from deploy_support import (NGINX, OPENSSL, PROBE_MAIN, Nginx, nginx_main_conf,
+                            render_site_conf, require)
+
+
+@pytest.fixture(scope="session")
+def probe_app(tmp_path_factory) -> Path:
+    app = tmp_path_factory.mktemp("probe") / "probe"
+    app.mkdir()
+    (app / "main.py").write_text(PROBE_MAIN)
+    return app
+
+
+@pytest.fixture
+def logs(tmp_path) -> Path:
+    return tmp_path
+
+
+
+@pytest.fixture(scope="session")
+def tls_cert(tmp_path_factory) -> tuple[Path, Path]:
+    require(Path(OPENSSL).exists(), "openssl is not installed (apt-get install openssl)")
+    d = tmp_path_factory.mktemp("tls")
+    cert, key = d / "fullchain.pem", d / "privkey.pem"
+    subprocess.run([OPENSSL, "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2",
+                    "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost",
+                    "-keyout", str(key), "-out", str(cert)],
+                   check=True, capture_output=True, timeout=60)
+    return cert, key
+
+
+@pytest.fixture
+def two_workers(probe_app, logs):
+    """Two probe-app `panel serve` workers for one public origin: (workers, https, http port)."""
+    https_port, http_port = free_port(), free_port()
+    origins = f"127.0.0.1:{https_port},localhost:{https_port}"
+    env = {"STM_VIS_USE_XHEADERS": "1", "STM_VIS_LOG_LEVEL": "info"}
+    workers: list[Server] = []
+    try:
+        for _ in range(2):
+            workers.append(start_server(probe_app, origins=origins, env=env, log_dir=logs))
+        yield workers, https_port, http_port
+    finally:
+        for worker in workers:
+            worker.stop()
+
+
+@pytest.fixture
+def nginx(two_workers, tls_cert, tmp_path):
+    """Debian's nginx (non-daemon child process) in front of the two probe workers."""
+    require(Path(NGINX).exists(), f"nginx is not installed at {NGINX} (apt-get install nginx)")
+    workers, https_port, http_port = two_workers
+    prefix = tmp_path / "nginx"
+    (prefix / "tmp").mkdir(parents=True)
+    os.chmod(tmp_path, 0o755)  # workers run as an unprivileged user when nginx starts as root
+    os.chmod(prefix, 0o755)
+    site = prefix / "stm-vis.conf"
+    site.write_text(render_site_conf([w.port for w in workers], https_port, http_port, *tls_cert))
+    main = prefix / "nginx.conf"
+    main.write_text(nginx_main_conf(prefix, site))
+    base = [NGINX, "-p", str(prefix), "-e", str(prefix / "error.log"), "-c", str(main)]
+    check = subprocess.run([*base, "-t"],
+                           capture_output=True, text=True, timeout=30)
+    assert check.returncode == 0, f"nginx -t failed:\n{check.stderr}"
+    process = subprocess.Popen([*base, "-g", "daemon off;"],
+                               stdout=subprocess.DEVNULL, stderr=open(prefix / "stderr.log", "wb"))
+    proxy = Nginx(prefix, https_port, http_port, process)
+    try:
+        context = ssl.create_default_context(cafile=str(tls_cert[0]))
+        wait_http_ok(f"{proxy.url}/liveness", 30, process, context=context)
+        yield proxy, workers
+    finally:
+        process.terminate()
+        try:
+            process.wait(10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(10)
