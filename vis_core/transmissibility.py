@@ -79,29 +79,37 @@ def stage_ratios(masses: np.ndarray, z: np.ndarray, omega2: np.ndarray) -> np.nd
     return ratios
 
 
-def _top_inverse_identical_elements(masses: np.ndarray, w: np.ndarray) -> np.ndarray:
+def _top_inverse_identical_elements(masses: np.ndarray, mw: np.ndarray) -> np.ndarray:
     """φ_1 = Y0/X_n for a stack whose elements are all identical (masses may differ).
 
-    With the common element stiffness z and w = ω²/z, the normalised continuant of
-    the tridiagonal dynamic-stiffness matrix obeys φ_{n+1} = 1, φ_n = 1 − M_n w,
-    φ_i = (2 − M_i w) φ_{i+1} − φ_{i+2}; X_n/Y0 = 1/φ_1. For equal masses this is the
-    Chebyshev recurrence of the third kind of GUIDE §1, V_n(x) with x = 1 − Mw/2.
+    With the common element stiffness z, a reference mass M_ref = masses[-1] and
+    mw = M_ref·ω²/z, the normalised continuant of the tridiagonal dynamic-stiffness
+    matrix obeys φ_{n+1} = 1, φ_n = 1 − mw, φ_i = (2 − μ_i·mw) φ_{i+1} − φ_{i+2}
+    with μ_i = M_i/M_ref; X_n/Y0 = 1/φ_1. For equal masses this is the Chebyshev
+    recurrence of the third kind of GUIDE §1, V_n(x) with x = 1 − Mω²/(2z).
     Only multiply–adds per stage: no division, unlike the continued fraction.
     """
     n = masses.size
-    prev = np.ones_like(w)
-    cur = 1.0 - masses[n - 1] * w
+    ratios = masses / masses[-1]
+    cur = 1.0 - mw
     if n == 1:
         return cur
     coeff_cache: dict[float, np.ndarray] = {}
-    nxt = np.empty_like(w)
-    for i in range(n - 2, -1, -1):
-        m = float(masses[i])
-        c = coeff_cache.get(m)
+
+    def coeff(mu: float) -> np.ndarray:
+        c = coeff_cache.get(mu)
         if c is None:
-            c = 2.0 - m * w
-            coeff_cache[m] = c
-        np.multiply(c, cur, out=nxt)
+            c = 2.0 - mw if mu == 1.0 else 2.0 - mu * mw
+            coeff_cache[mu] = c
+        return c
+
+    # first step has φ_{n+1} = 1
+    prev = cur
+    cur = coeff(float(ratios[n - 2])) * prev
+    cur -= 1.0
+    nxt = np.empty_like(mw)
+    for i in range(n - 3, -1, -1):
+        np.multiply(coeff(float(ratios[i])), cur, out=nxt)
         nxt -= prev
         prev, cur, nxt = cur, nxt, prev
     return cur
@@ -119,39 +127,53 @@ def top_stage_db_grid(stack: Stack, stiffness_rows: np.ndarray | None, freq_hz: 
     nf = freq_hz.size
     rows = 1 if stiffness_rows is None else stiffness_rows.size
     out = np.empty((rows, nf))
-    identical = stack.has_identical_elements
-    eta = stack.loss_factors
-    c = stack.dampings
+    if not stack.has_identical_elements:
+        return _top_db_general(stack, stiffness_rows, omega, out)
+    k_all = stack.stiffnesses[:1] if stiffness_rows is None else stiffness_rows
+    k_complex = k_all * (1.0 + 1j * stack.loss_factors[0])  # K(1+jη) per row
+    jwc = 1j * stack.dampings[0] * omega  # jωC per column
+    m_omega2 = stack.masses[-1] * omega2  # M_ref·ω² per column
     block_rows = max(1, BLOCK_POINTS // max(nf, 1))
-    col_blocks = [slice(0, nf)] if nf <= BLOCK_POINTS else [slice(s, s + BLOCK_POINTS) for s in range(0, nf, BLOCK_POINTS)]
+    cols = nf if nf <= BLOCK_POINTS else BLOCK_POINTS
+    # overflow of the continuant (beyond ≈ −6000 dB) is expected and repaired below
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for c0 in range(0, nf, cols):
+            c1 = min(nf, c0 + cols)
+            w2 = m_omega2[None, c0:c1]
+            row_jwc = jwc[None, c0:c1]
+            for r0 in range(0, rows, block_rows):
+                r1 = min(rows, r0 + block_rows)
+                z = k_complex[r0:r1, None] + row_jwc
+                phi = _top_inverse_identical_elements(stack.masses, w2 / z)
+                target = out[r0:r1, c0:c1]
+                np.log10(np.abs(phi), out=target)
+                target *= -20.0
+    bad = ~np.isfinite(out)
+    if np.any(bad):
+        bi, bj = np.nonzero(bad)
+        z = k_complex[bi] + jwc[bj]
+        ratios = stage_ratios(stack.masses, np.broadcast_to(z, (stack.n, z.size)), omega2[bj])
+        out[bi, bj] = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
+    return out
+
+
+def _top_db_general(stack: Stack, stiffness_rows, omega: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Continued-fraction path for elements that differ (C_i or η_i per element)."""
+    omega2 = omega * omega
+    nf = omega.size
+    rows = out.shape[0]
+    eta = stack.loss_factors[:, None, None]
+    jwc = 1j * stack.dampings[:, None, None] * omega[None, None, :]
+    block_rows = max(1, BLOCK_POINTS // max(nf, 1))
     for r0 in range(0, rows, block_rows):
         r1 = min(rows, r0 + block_rows)
         if stiffness_rows is None:
-            k_rows = stack.stiffnesses[None, :]  # (1, n)
+            k = stack.stiffnesses[:, None, None]
         else:
-            k_rows = np.repeat(stiffness_rows[r0:r1, None], stack.n, axis=1)  # (b, n)
-        for cols in col_blocks:
-            w_om = omega[cols]
-            w_om2 = omega2[cols]
-            if identical:
-                z = k_rows[:, 0:1] * (1.0 + 1j * eta[0]) + 1j * c[0] * w_om[None, :]
-                # overflow of the continuant (beyond ≈ −6000 dB) is expected and
-                # repaired below by the log-domain continued fraction
-                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                    phi = _top_inverse_identical_elements(stack.masses, w_om2[None, :] / z)
-                    block = -20.0 * np.log10(np.abs(phi))
-                bad = ~np.isfinite(block)
-                if np.any(bad):
-                    bi, bj = np.nonzero(bad)
-                    zz = z[bi, bj][None, :] * np.ones((stack.n, 1))
-                    ratios = stage_ratios(stack.masses, zz, w_om2[bj])
-                    block[bi, bj] = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
-            else:
-                zk = k_rows.T[:, :, None] * (1.0 + 1j * eta)[:, None, None]
-                z = zk + 1j * (c[:, None, None] * w_om[None, None, :])
-                ratios = stage_ratios(stack.masses, z, w_om2[None, :])
-                block = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
-            out[r0:r1, cols] = block
+            k = np.broadcast_to(stiffness_rows[None, r0:r1, None], (stack.n, r1 - r0, 1))
+        z = k * (1.0 + 1j * eta) + jwc
+        ratios = stage_ratios(stack.masses, z, omega2[None, :])
+        out[r0:r1] = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
     return out
 
 
