@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Sets up everything the test suite needs on a fresh Debian/Ubuntu machine, then runs
+# every test (solver, dashboard state, browser, screenshots, deployment).
+#   * Debian packages: chromium (browser tests), nginx and openssl (deployment tests)
+#   * a virtual environment .venv with the project and its [app,test] extras
+# Extra arguments go to pytest, e.g.  bash scripts/run-tests.sh tests/vis_core -q
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+sudo_cmd=""
+if [ "$(id -u)" -ne 0 ]; then sudo_cmd="sudo"; fi
+missing=()
+[ -x /usr/bin/chromium ] || missing+=(chromium)
+[ -x /usr/sbin/nginx ] || missing+=(nginx)
+command -v openssl >/dev/null 2>&1 || missing+=(openssl)
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "run-tests: installing Debian packages: ${missing[*]}"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+python_bin="${PYTHON:-python3}"
+if [ ! -x .venv/bin/python ]; then
+  "$python_bin" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q -e ".[app,test]"
+
+export STM_VIS_CHROMIUM="${STM_VIS_CHROMIUM:-/usr/bin/chromium}"
+exec .venv/bin/python -m pytest "$@"
