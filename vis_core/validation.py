@@ -22,6 +22,14 @@ MAX_STAGES = 200
 #: the size of the output.
 MAX_GRID_POINTS = 20_000_000
 
+#: Physical ranges accepted at the boundary. Far wider than any isolation stack, they
+#: keep every intermediate (M·ω², K·(1+jη), ω·C) inside float64.
+MAX_FREQUENCY_HZ = 1e12
+MAX_MASS_KG = 1e6
+MAX_STIFFNESS_N_PER_M = 1e12
+MAX_DAMPING_NS_PER_M = 1e9
+MAX_LOSS_FACTOR = 10.0
+
 
 def as_positive_int(name: str, value, *, maximum: int | None = None) -> int:
     """Return ``value`` as an int ≥ 1, rejecting bools, floats with a fraction, NaN."""
@@ -97,9 +105,16 @@ def finite_scalar(name: str, value) -> float:
     return float(arr.reshape(()))
 
 
+def at_most(name: str, arr: np.ndarray, limit: float, value, unit: str, lower: str = "> 0") -> np.ndarray:
+    if np.any(arr > limit):
+        raise StackValueError(name, value, f"values {lower} and ≤ {limit:g} {unit}".rstrip())
+    return arr
+
+
 def frequencies(name: str, value) -> np.ndarray:
-    """A 1-D array of frequencies [Hz], each finite and > 0 (any order)."""
+    """A 1-D array of frequencies [Hz], each finite, > 0 and ≤ MAX_FREQUENCY_HZ (any order)."""
     arr = positive_array(name, value, ndim=1)
+    at_most(name, arr, MAX_FREQUENCY_HZ, value, "Hz")
     check_grid_size(name, arr.size)
     return arr
 
