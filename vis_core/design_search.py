@@ -271,16 +271,35 @@ def top_log10_magnitude(n: int, plate_masses, head_mass_kg: float, rubber: Rubbe
     m = np.asarray(plate_masses, dtype=float)[:, None]
     freq = np.asarray(freq_hz, dtype=float)
     omega = TWO_PI * (freq[None, :] if freq.ndim == 1 else freq)
+    shape = np.broadcast_shapes(m.shape, omega.shape)
+    omega = np.broadcast_to(omega, shape)
+    out = np.empty(shape)
+    # blocks of rows whose work arrays stay cache-sized (as transmissibility.BLOCK_POINTS)
+    rows = max(1, _BLOCK_POINTS // max(shape[1], 1))
+    for r0 in range(0, shape[0], rows):
+        out[r0 : r0 + rows] = _log10_top(n, m[r0 : r0 + rows], head_mass_kg, rubber, omega[r0 : r0 + rows])
+    return out
+
+
+_BLOCK_POINTS = 16384
+
+
+def _log10_top(n, m, head_mass_kg, rubber, omega):
     omega2 = omega * omega
     z = rubber.stiffness * (1.0 + 1j * rubber.loss_factor) + 1j * rubber.damping * omega
     m_om2 = m * omega2
     a = -(m + head_mass_kg) * omega2 + 0j
-    log_sum = np.zeros(np.broadcast_shapes(m.shape, omega.shape))
+    prod = np.ones(omega.shape, dtype=complex)
+    log_sum = np.zeros(omega.shape)
     for i in range(n - 1, -1, -1):
-        d = z + a
-        log_sum += np.log10(np.abs(z / d))
+        inv = 1.0 / (z + a)
+        prod *= z * inv  # r_i = z/D_i; renormalised below so it never under/overflows
         if i:
-            a = -m_om2 + z * (a / d)
+            a = z * (a * inv) - m_om2  # a_{i−1} = z·q_i − M ω², q_i = a_i/D_i carried exactly
+        if (n - i) % 16 == 0 or i == 0:  # |r_i| ≥ 1e-15 per stage on any sane grid: 16 stages ≫ 1e-308
+            mag = np.abs(prod)
+            log_sum += np.log10(mag)
+            prod /= mag
     return log_sum
 
 
