@@ -63,11 +63,16 @@ from tornado.websocket import websocket_connect
 REPO = Path(__file__).resolve().parents[1]
 SERVE_SH = REPO / "deploy" / "serve.sh"
 
-#: Event kinds and ModelChanged attributes that carry a recomputed result (not echoes of the
-#: slider, not loading spinners).
+#: Event kinds and ModelChanged attributes that carry a recomputed result: new curve data
+#: (ColumnDataSource columns, a Plotly pane's ``data``), not widgets mirroring the slider, not
+#: status text or loading spinners.
 RESULT_EVENT_KINDS = frozenset({"ColumnDataChanged", "ColumnsStreamed", "ColumnsPatched"})
-RESULT_ATTRS = frozenset({"data", "text", "object", "value"})
+RESULT_ATTRS = frozenset({"data"})
 TOKEN_RE = re.compile(r'"token"\s*:\s*"([^"]+)"')
+#: The dashboard's machine-readable status (app/README_TESTING.md): ``.app-status-inner``
+#: with data-revision and data-busy; Panel's HTML pane may send it HTML-escaped.
+_Q = r'(?:"|&quot;|\\")'
+STATUS_RE = re.compile(rf"app-status-inner{_Q}?[^>]*?data-revision={_Q}(\d+){_Q}.*?data-busy={_Q}(true|false)")
 
 
 class LoadError(RuntimeError):
@@ -257,7 +262,7 @@ class Session:
     """One browser-like session: page GET, then the Bokeh websocket protocol."""
 
     def __init__(self, page_url: str, *, origin: str | None = None, source_ip: str | None = None,
-                 ca_certs: str | None = None, timeout: float = 30.0,
+                 ca_certs: str | None = None, timeout: float = 60.0,
                  cookies: str | None = None) -> None:
         self.page_url = page_url
         parts = urllib.parse.urlsplit(page_url)
@@ -270,12 +275,16 @@ class Session:
         self.models: dict[str, dict] = {}
         self.patches: list[tuple[float, list[dict]]] = []
         self.errors: list[str] = []
+        #: (revision, busy) of the dashboard's .app-status, when the app has one
+        self.status: tuple[int, bool] | None = None
+        self.status_at = 0.0
         self.closed = asyncio.Event()
         self._ws = None
         self._wrapper: WebSocketClientConnectionWrapper | None = None
         self._receiver = Receiver(Protocol())
         self._replies: dict[str, asyncio.Future] = {}
         self._patch_event = asyncio.Event()
+        self.last_complete: float | None = None
         self._reader: asyncio.Task | None = None
 
     def _request(self, url: str, **kwargs: Any) -> HTTPRequest:
@@ -318,6 +327,15 @@ class Session:
         reply = await self.request("PULL-DOC-REQ", {})
         self.doc = reply.content["doc"]
         self.models = {m["id"]: m for m in iter_models(self.doc)}
+        # What BokehJS sends once the page is rendered: Panel runs its onload callbacks and
+        # only then treats the session as loaded (without it, some updates are never sent).
+        await self.request("PATCH-DOC", {"events": [{
+            "kind": "MessageSent", "msg_type": "bokeh_event",
+            "msg_data": {"type": "event", "name": "document_ready", "values": {}}}]})
+        for model in self.models.values():
+            text = model.get("attributes", {}).get("text")
+            if isinstance(text, str) and "app-status" in text:
+                self._note_status([{"kind": "ModelChanged", "new": text}])
 
     async def _read_message(self):
         while True:
@@ -336,7 +354,9 @@ class Session:
                     break
                 reqid = message.header.get("reqid")
                 if message.msgtype == "PATCH-DOC":
-                    self.patches.append((time.perf_counter(), message.content.get("events", [])))
+                    events = message.content.get("events", [])
+                    self.patches.append((time.perf_counter(), events))
+                    self._note_status(events)
                     self._patch_event.set()
                 elif message.msgtype == "ERROR":
                     self.errors.append(f"server ERROR: {message.content.get('text')}")
@@ -350,14 +370,14 @@ class Session:
                 if not future.done():
                     future.set_exception(LoadError("connection closed"))
 
-    async def send(self, msgtype: str, content: dict) -> str:
-        if self._ws is None or self.closed.is_set():
-            raise LoadError("session is closed")
-        msgid = uuid.uuid4().hex
-        await self._ws.write_message(json.dumps({"msgid": msgid, "msgtype": msgtype}))
-        await self._ws.write_message("{}")
-        await self._ws.write_message(json.dumps(content))
-        return msgid
+    def _note_status(self, events: list[dict]) -> None:
+        for event in events:
+            new = event.get("new")
+            if event.get("kind") == "ModelChanged" and isinstance(new, str) and "app-status" in new:
+                match = STATUS_RE.search(new)
+                if match:
+                    self.status = (int(match.group(1)), match.group(2) == "true")
+                    self.status_at = time.perf_counter()
 
     async def request(self, msgtype: str, content: dict, timeout: float | None = None):
         future = asyncio.get_running_loop().create_future()
@@ -393,16 +413,37 @@ class Session:
 
     async def change(self, model_id: str, values: dict[str, Any], *,
                      timeout: float | None = None, wait: bool = True) -> float:
-        """Set attributes of a model; seconds until the server's result patch arrives."""
+        """Set attributes of a model; seconds until the server's first result patch arrives.
+
+        When the app has the dashboard's status element, :attr:`last_complete` is then the
+        time until it reported every view redrawn (``data-busy="false"`` at a new revision).
+        """
         events = [{"kind": "ModelChanged", "model": {"id": model_id}, "attr": attr, "new": new}
                   for attr, new in values.items()]
         start_index = len(self.patches)
-        self._patch_event.clear()
+        revision = self.status[0] if self.status else None
+        self.last_complete = None
         t0 = time.perf_counter()
         await self.request("PATCH-DOC", {"events": events}, timeout)
         if not wait:
             return 0.0
-        return await self.wait_result(t0, start_index, {model_id}, timeout or self.timeout)
+        first = await self.wait_result(t0, start_index, {model_id}, timeout or self.timeout)
+        if revision is not None:
+            self.last_complete = await self.wait_idle(t0, revision, timeout or self.timeout)
+        return first
+
+    async def wait_idle(self, t0: float, revision: int, timeout: float) -> float:
+        """Seconds from ``t0`` until the status shows a revision after ``revision``, not busy."""
+        deadline = t0 + timeout
+        while not (self.status and self.status[0] > revision and not self.status[1]):
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0 or self.closed.is_set():
+                raise LoadError(f"status not idle after revision {revision} within {timeout} s "
+                                f"(last {self.status})")
+            self._patch_event.clear()
+            with contextlib.suppress(asyncio.TimeoutError):
+                await asyncio.wait_for(self._patch_event.wait(), min(remaining, 0.5))
+        return self.status_at - t0
 
     async def click(self, model_id: str, event: str = "button_click", *, wait: bool = True,
                     timeout: float | None = None) -> float:
@@ -472,15 +513,17 @@ class LoadResult:
     errors: list[str]
     latencies_s: list[float]
     open_s: list[float]
+    complete_s: list[float] = dataclasses.field(default_factory=list)
     rss_start: int | None = None
     rss_idle: int | None = None
     rss_loaded: int | None = None
     rss_after: int | None = None
 
-    def percentile(self, q: float) -> float:
-        if not self.latencies_s:
+    def percentile(self, q: float, data: list[float] | None = None) -> float:
+        """Nearest-rank percentile of the first-result latencies (or of ``data``)."""
+        data = sorted(self.latencies_s if data is None else data)
+        if not data:
             return float("nan")
-        data = sorted(self.latencies_s)
         return data[min(len(data) - 1, max(0, round(q / 100 * len(data) + 0.5) - 1))]
 
     @property
@@ -508,6 +551,8 @@ class LoadResult:
             "latency_p50_s": round(self.percentile(50), 4),
             "latency_p95_s": round(self.percentile(95), 4),
             "latency_max_s": round(max(self.latencies_s), 4) if self.latencies_s else None,
+            "complete_p50_s": round(self.percentile(50, self.complete_s), 4) if self.complete_s else None,
+            "complete_p95_s": round(self.percentile(95, self.complete_s), 4) if self.complete_s else None,
             "open_p50_s": round(statistics.median(self.open_s), 3) if self.open_s else None,
             "rss_start_mib": self.rss_start and round(self.rss_start / mib, 1),
             "rss_idle_mib": self.rss_idle and round(self.rss_idle / mib, 1),
@@ -552,6 +597,8 @@ async def _drive(session: Session, selector: dict, rate: float, duration: float,
                 return
         else:
             result.latencies_s.append(latency)
+            if session.last_complete is not None:
+                result.complete_s.append(session.last_complete)
             result.updates += 1
         tick += 1
         delay = start + tick * interval - time.perf_counter()
@@ -562,7 +609,7 @@ async def _drive(session: Session, selector: dict, rate: float, duration: float,
 
 async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, duration: float = 60.0,
                    selector: dict | None = None, pids: list[int] = (), settle: float = 5.0,
-                   warmup: bool = True, update_timeout: float = 10.0, open_concurrency: int = 4,
+                   warmup: bool = True, update_timeout: float = 10.0, open_concurrency: int = 2,
                    log: Callable[[str], None] = lambda s: None, **session_kwargs: Any) -> LoadResult:
     """Run the load and measure it (see the module docstring)."""
     selector = selector or {"name": "Slider"}
@@ -574,10 +621,10 @@ async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, dura
     result.rss_start = measure()
     if warmup:
         log("warm-up session")
-        warm = LoadResult(1, rate, 1.0, 0, [], [], [])
+        warm = LoadResult(1, rate, 2.0, 0, [], [], [])
         session = await _open_session(page_url, session_kwargs, warm)
         if session is not None:
-            await _drive(session, selector, rate, 1.0, warm, update_timeout)
+            await _drive(session, selector, rate, 2.0, warm, update_timeout)
             await session.close()
         if warm.errors:
             result.errors += [f"warm-up: {e}" for e in warm.errors]
