@@ -32,6 +32,7 @@ lowest f0 for which that stays below the target.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -229,6 +230,22 @@ def _budget_grid(stack: Stack, floor: FloorSpectrum) -> np.ndarray:
     return np.unique(np.concatenate([grid, extra, floor.freq_hz]))
 
 
+def _warn_if_fundamental_uncovered(stack: Stack, floor: FloorSpectrum) -> None:
+    """RuntimeWarning (stacklevel 3: the caller of noise_budget) when the floor spectrum does
+    not reach the stack's fundamental, where most of the gap noise usually comes from."""
+    from .modes import natural_frequencies
+
+    f1 = float(natural_frequencies(stack)[0])
+    lo, hi = floor.freq_hz[0], floor.freq_hz[-1]
+    if not lo <= f1 <= hi:
+        warnings.warn(
+            f"the floor spectrum covers {lo:g}–{hi:g} Hz but the stack's fundamental is at {f1:.3g} Hz; "
+            "floor motion outside the spectrum is taken as zero, so the gap noise may be underestimated",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
 def noise_budget(
     stack: Stack,
     floor="VC-C",
@@ -272,6 +289,7 @@ def noise_budget(
         f = _v.frequencies("freq_hz", freq_hz)
         if f.size < 2 or np.any(np.diff(f) <= 0):
             raise StackValueError("freq_hz", freq_hz, "at least 2 frequencies in strictly increasing order")
+    _warn_if_fundamental_uncovered(stack, floor)
     s_floor = floor.resample(f, outside="zero")
     t = frequency_response(stack, f, -1).complex_response[0]
     h = head_transfer(f, f0, q)

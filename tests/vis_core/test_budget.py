@@ -110,10 +110,11 @@ def test_budget_spectra_are_products_and_verdict_consistent():
     assert b.dominant_frequency_hz == pytest.approx(22.51, rel=2e-3)  # first mode (eigenvalue 22.510 Hz)
 
 
-def test_floor_outside_its_own_range_is_zero():
-    floor = FloorSpectrum([10.0, 100.0], [1e-14, 1e-17])
-    b = bd.noise_budget(bd.fig6_stack(), floor, freq_hz=np.geomspace(1, 1000, 500))
-    assert np.all(b.floor_psd[b.freq_hz < 10] == 0) and np.all(b.floor_psd[b.freq_hz > 100] == 0)
+def test_floor_outside_its_own_range_is_zero_with_a_warning():
+    floor = FloorSpectrum([30.0, 100.0], [1e-14, 1e-17])
+    with pytest.warns(RuntimeWarning, match="fundamental is at 22.5 Hz"):
+        b = bd.noise_budget(bd.fig6_stack(), floor, freq_hz=np.geomspace(1, 1000, 500))
+    assert np.all(b.floor_psd[b.freq_hz < 30] == 0) and np.all(b.floor_psd[b.freq_hz > 100] == 0)
 
 
 def test_minimum_head_resonance_for_floor_hits_the_target():
@@ -193,3 +194,45 @@ def test_validation_at_the_boundary():
         bd.noise_budget("fig6", "VC-C")
     with pytest.raises(StackValueError, match="perturbation_hz"):
         bd.sinusoid_gap_response(s, -800.0)
+
+
+# -- the README worked example -------------------------------------------------------
+def _dense_top_transmissibility(masses, k, c, eta, f):
+    """X_n/Y0 by a batched dense solve of Eqs. 4–6 (numpy.linalg.solve), independent of
+    vis_core's continued fraction."""
+    n = len(masses)
+    w = 2 * np.pi * f
+    z = k * (1 + 1j * eta) + 1j * w * c  # same element everywhere, shape (m,)
+    a = np.zeros((f.size, n, n), dtype=complex)
+    for i in range(n):
+        a[:, i, i] = z - masses[i] * w**2 + (z if i + 1 < n else 0)
+        if i + 1 < n:
+            a[:, i, i + 1] = -z
+            a[:, i + 1, i] = -z
+    rhs = np.zeros((f.size, n, 1), dtype=complex)
+    rhs[:, 0, 0] = z
+    return np.linalg.solve(a, rhs)[:, -1, 0]
+
+
+def test_worked_example_six_stage_viton_on_vc_c():
+    from scipy.integrate import simpson
+
+    masses = [0.1] * 5 + [0.6]
+    stack = Stack(masses, 8.12e4, 3.5)
+    b = bd.noise_budget(stack, "VC-C", 8000.0, 10.0, 1e-12)
+    # independent: dense solve on 2e5 log-spaced points (≈100 per half-power bandwidth of the
+    # ζ = 0.0029 fundamental), VC-C PSD and head by formula, Simpson's rule in ln f
+    f = np.geomspace(0.5, 2e4, 200_001)
+    t = _dense_top_transmissibility(masses, 8.12e4, 3.5, 0.0, f)
+    r = f / 8000.0
+    h2 = r**4 / ((1 - r**2) ** 2 + (r / 10.0) ** 2)
+    sx = (12.5e-6) ** 2 / (THIRD_OCTAVE_BANDWIDTH_RATIO * f) / (2 * np.pi * f) ** 2
+    ref = math.sqrt(simpson(h2 * np.abs(t) ** 2 * sx * f, x=np.log(f)))
+    # both resolve the peak to ≲1e-5; rel 1e-4 allows for the two different rules
+    assert b.gap_rms == pytest.approx(ref, rel=1e-4)
+    # README numbers: 26.4 pm rms, fails by 28.4 dB, dominated by the 21.2 Hz fundamental
+    assert b.gap_rms == pytest.approx(26.41e-12, rel=1e-3)
+    assert b.margin_db == pytest.approx(-28.43, abs=0.01)
+    assert b.dominant_frequency_hz == pytest.approx(21.19, rel=1e-3)
+    need = bd.minimum_head_resonance_for_floor(stack, "VC-C", 10.0, 1e-12)
+    assert need.f0_min_hz == pytest.approx(41.1e3, rel=2e-3)  # README states 41.1 kHz
