@@ -1,0 +1,218 @@
+"""The page: one DesignState, the views drawing it, and the order in which they update.
+
+Update order after an accepted change (``state.revision`` advances):
+
+1. at once, in one message (``hold``): widgets mirror the state, Bode view, key numbers;
+2. on the next server tick, in one message: 3D surface and map (with the ridge);
+3. on the tick after that: the peak trend.
+
+Each step runs after the previous step's message has gone out, so the Bode redraw never
+waits for the surface, nor the surface for the peak trend. A loading indicator is put on
+the later panes only when their last computation was slow (> SLOW_S), so a fast update
+does not flash it.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import panel as pn
+from panel.io import hold
+
+from app.safety import report
+from app.state import DesignState
+from app.theme import SYSTEM_FONT
+from app.views.bode import BodeView
+from app.views.controls import ControlsView
+from app.views.export import ExportView
+from app.views.keynumbers import KeyNumbersView
+from app.views.messages import MessagesView
+from app.views.peaks import PeaksView
+from app.views.status import StatusView
+from app.views.surface import SurfaceView
+
+log = logging.getLogger("stm_vis.app")
+
+#: A step-2 computation slower than this shows the loading indicator next time [s].
+SLOW_S = 0.3
+
+TITLE = "stm-vis · STM vibration isolation stack (Oliva et al., RSI 63, 3326, 1992)"
+
+
+def _session_doc():
+    doc = pn.state.curdoc
+    return doc if doc is not None and doc.session_context is not None else None
+
+
+class Dashboard:
+    """Owns the state and the views of one browser session."""
+
+    def __init__(self, state: DesignState | None = None):
+        self.state = state or DesignState()
+        s = self.state
+        self.messages = MessagesView(s)
+        self.status = StatusView(s)
+        self.keys = KeyNumbersView(s)
+        self.bode = BodeView(s)
+        self.surface = SurfaceView(s, on_pick_k=self._pick_k)
+        self.peaks = PeaksView(s)
+        self.controls = ControlsView(s)
+        self.export = ExportView(s)
+        self._doc = _session_doc()
+        self._slow_pending = False
+        self._seconds = {"surface": 0.0, "peaks": 0.0}
+        self._watchers = [
+            s.param.watch(self._on_revision, "revision"),
+            s.param.watch(self._on_error, ["error", "error_count"]),
+        ]
+        self._refresh_fast()
+        self._refresh_surface()
+        self._refresh_peaks()
+
+    # -- updates ------------------------------------------------------------------------
+    def _pick_k(self, k: float) -> None:
+        try:
+            self.state.submit(k_selected=min(max(k, 1.0), 1e6))
+        except Exception as exc:  # noqa: BLE001
+            report(self.state, exc, "picking K on the map")
+
+    def _on_error(self, *events) -> None:
+        self.messages.show_error(self.state.error)
+        self.status.render()
+
+    def _on_revision(self, event=None) -> None:
+        self._refresh_fast()
+        if self._doc is None:
+            self._refresh_surface()  # tests and notebooks: no server loop, update at once
+            self._refresh_peaks()
+        elif not self._slow_pending:
+            self._slow_pending = True
+            self._mark_loading()
+            self._doc.add_next_tick_callback(self._surface_tick)
+
+    def _mark_loading(self) -> None:
+        if self._seconds["surface"] > SLOW_S:
+            self.surface.plotly.loading = self.surface.map_pane.loading = True
+        if self._seconds["peaks"] > SLOW_S:
+            self.peaks.plot_pane.loading = True
+
+    def _surface_tick(self) -> None:
+        self._slow_pending = False
+        self._refresh_surface()
+        if self._doc is not None:
+            self._doc.add_next_tick_callback(self._refresh_peaks)
+
+    def _refresh_fast(self) -> None:
+        with hold():
+            try:
+                self.controls.sync()
+                self.bode.update(self.state)
+                self.status.mark("bode")
+                self.keys.update(self.state)
+                self.status.mark("keys")
+                k = self.keys.drawn["raw"]
+                note = ""
+                if k.main_peak_hz != k.main_peak_hz:  # nan
+                    note = "This design has no resonance peak above 0 dB (heavily damped)."
+                self.messages.show_info(note)
+            except Exception as exc:  # noqa: BLE001
+                log.exception("fast update failed")
+                report(self.state, exc, "drawing the Bode view")
+
+    def _refresh_surface(self) -> None:
+        t0 = time.perf_counter()
+        with hold():
+            try:
+                self.surface.update(self.state)
+                self.status.mark("surface")
+            except Exception as exc:  # noqa: BLE001
+                log.exception("surface update failed")
+                report(self.state, exc, "drawing the surface")
+            finally:
+                self.surface.plotly.loading = self.surface.map_pane.loading = False
+        self._seconds["surface"] = time.perf_counter() - t0
+
+    def _refresh_peaks(self) -> None:
+        t0 = time.perf_counter()
+        with hold():
+            try:
+                self.peaks.update(self.state)
+                self.status.mark("peaks")
+            except Exception as exc:  # noqa: BLE001
+                log.exception("peak-trend update failed")
+                report(self.state, exc, "drawing the peak trend")
+            finally:
+                self.peaks.plot_pane.loading = False
+        self._seconds["peaks"] = time.perf_counter() - t0
+
+    # -- lifetime -----------------------------------------------------------------------
+    def cleanup(self, *_) -> None:
+        """Drop watchers and callbacks so nothing keeps this session alive (panel #8580)."""
+        for w in self._watchers:
+            try:
+                self.state.param.unwatch(w)
+            except Exception:  # noqa: BLE001
+                pass
+        self._watchers = []
+        self.surface._on_pick_k = None
+        self.surface.map._event_callbacks = {}
+        self._doc = None
+
+    # -- layout -------------------------------------------------------------------------
+    def main(self) -> list:
+        bode = pn.Column(
+            pn.pane.Bokeh(self.bode.mag, sizing_mode="stretch_width"),
+            pn.pane.Bokeh(self.bode.phase, sizing_mode="stretch_width"),
+            css_classes=["plot-bode"], sizing_mode="stretch_width",
+        )
+        sticky = pn.Column(
+            self.keys.numbers, self.keys.paper, self.messages.error, self.messages.info,
+            sizing_mode="stretch_width", css_classes=["key-strip"],
+            styles={"position": "sticky", "top": "0", "z-index": "20", "background": "var(--background-color, #fff)",
+                    "border-bottom": "1px solid #d0d7de"},
+        )
+        card = dict(sizing_mode="stretch_width", collapsible=False, margin=(6, 6), header_background="#eef2f8")
+        return [
+            sticky,
+            pn.Row(
+                pn.Card(bode, title="Bode view: magnitude and phase (top stage; Figs. 2, 3, 6)", **card),
+                pn.Card(self.surface.map_pane, title="Map: dB over f and K (tap a K)", **card),
+                sizing_mode="stretch_width",
+            ),
+            pn.Row(
+                pn.Card(self.surface.plotly, title="Surface (Fig. 4): drag to rotate", **card),
+                pn.Card(self.peaks.plot_pane, title="Peak trend (Fig. 5)", **card),
+                sizing_mode="stretch_width",
+            ),
+            pn.Card(
+                pn.pane.HTML("<b>Eq. 8: the paper's fits vs ours for the paper's Fig. 5 design (n = 6, M = 0.03 kg)</b>",
+                             margin=(4, 8)),
+                self.peaks.paper_pane,
+                pn.pane.HTML("<b>Fits for the current design</b>", margin=(8, 8, 4, 8)),
+                self.peaks.current_pane,
+                title="Peak-trend fits: ours vs the paper", **card,
+            ),
+        ]
+
+    def sidebar(self) -> list:
+        return [
+            self.controls.panel(),
+            pn.pane.HTML("<div style='font-weight:600;color:#1f3b73;margin-top:6px'>Export and import</div>", margin=(4, 8, 0, 8)),
+            self.export.panel(),
+            self.status.pane,
+        ]
+
+    def template(self):
+        tmpl = pn.template.FastListTemplate(
+            title=TITLE,
+            sidebar=self.sidebar(),
+            main=self.main(),
+            sidebar_width=380,
+            accent="#1f3b73",
+            theme_toggle=False,
+            font=SYSTEM_FONT,
+            font_url="",  # offline: no Google Fonts (the FAST default)
+            main_layout=None,
+        )
+        return tmpl

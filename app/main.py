@@ -1,0 +1,29 @@
+"""Entry point of the Bokeh directory app: ``panel serve app`` → http://localhost:5006/app.
+
+Thin on purpose: build the page, sync the design with the URL, clean up on session end.
+Runs once per browser session.
+"""
+
+import pathlib
+import sys
+
+_ROOT = str(pathlib.Path(__file__).resolve().parent.parent)
+if _ROOT not in sys.path:  # `app` is not installed; import it from the repository
+    sys.path.insert(0, _ROOT)
+
+import panel as pn  # noqa: E402
+
+from app.dashboard import Dashboard  # noqa: E402
+from app.state import URL_PARAMS  # noqa: E402
+from app.theme import use_offline_fonts  # noqa: E402
+
+use_offline_fonts()
+
+pn.extension("plotly", "tabulator", throttled=True, notifications=False, design="fast")
+pn.config.exception_handler = lambda exc: None  # errors are shown by app.safety, never as tracebacks
+
+dashboard = Dashboard()
+if pn.state.location is not None:
+    pn.state.location.sync(dashboard.state, URL_PARAMS, on_error=dashboard.state.submit_partial)
+pn.state.on_session_destroyed(dashboard.cleanup)
+dashboard.template().servable(title="stm-vis")

@@ -1,0 +1,136 @@
+"""Surface view (Fig. 4): top-stage dB over log K and log f, as a rotatable 3D surface and a 2D map.
+
+* 3D: a plotly dict figure in ``pn.pane.Plotly``; an update replaces only the x/y/z arrays
+  and re-triggers the pane, and the constant ``layout.uirevision`` keeps the user's camera.
+* 2D map: a Bokeh ``image`` on log axes. The grid is log-spaced in both K and f, so its
+  cells are equal in screen space on log axes and the image maps exactly (a linear grid
+  would not; GUIDE §3). The main-peak ridge (Fig. 5's points) is drawn over it, and a tap
+  chooses a K whose curve the Bode view then shows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import panel as pn
+from bokeh.events import Tap
+from bokeh.models import ColorBar, ColumnDataSource, HoverTool, LinearColorMapper, Range1d, Span
+from bokeh.palettes import Viridis256
+from bokeh.plotting import figure
+
+from app import results
+
+#: Colour scale floor below the surface maximum [dB]: the deep attenuation of many stages
+#: (−500 dB and below) would otherwise squeeze the resonances into one colour.
+COLOR_SPAN_DB = 400.0
+
+
+def surface_data(state) -> dict:
+    """Grids and dB for the current state: k [N/m], f [Hz], db (len k, len f), ridge_f [Hz]."""
+    k = state.k_grid()
+    f = state.surface_freq_grid()
+    # Every row sets all elements to that K, so the design's own K does not matter: drop it
+    # from the cache key (moving the K slider then costs no surface work).
+    stack = results.without_stiffness(state.stack)
+    db = results.surface(stack, results.grid_spec(k), results.grid_spec(f))
+    ridge = results.ridge(stack, results.grid_spec(k))
+    return {"k": k, "f": f, "db": db, "ridge_f": ridge}
+
+
+def _edges(grid: np.ndarray) -> tuple[float, float]:
+    """Outer cell edges of a log-spaced grid (half a step beyond each end, in log)."""
+    step = math.log10(grid[-1] / grid[0]) / (grid.size - 1)
+    return 10 ** (math.log10(grid[0]) - step / 2), 10 ** (math.log10(grid[-1]) + step / 2)
+
+
+class SurfaceView:
+    """3D surface and 2D map of the same data; ``update(state)`` replaces arrays only."""
+
+    def __init__(self, state, on_pick_k):
+        self._on_pick_k = on_pick_k
+        self.figure = {
+            "data": [
+                {
+                    "type": "surface",
+                    "x": np.empty(0), "y": np.empty(0), "z": np.empty((0, 0)),
+                    "colorscale": "Viridis",
+                    "colorbar": {"title": {"text": "dB"}, "len": 0.75, "thickness": 14},
+                    "hovertemplate": "K = %{x:.4g} N/m<br>f = %{y:.4g} Hz<br>%{z:.1f} dB<extra></extra>",
+                    "cmin": -200, "cmax": 40,
+                }
+            ],
+            "layout": {
+                "uirevision": "stm-vis-surface",  # constant: keeps the camera across updates
+                "margin": {"l": 0, "r": 0, "t": 30, "b": 0},
+                "title": {"text": "Top stage over K and f (Fig. 4)", "font": {"size": 13}},
+                "scene": {
+                    "xaxis": {"title": {"text": "K [N/m]"}, "type": "log"},
+                    "yaxis": {"title": {"text": "f [Hz]"}, "type": "log"},
+                    "zaxis": {"title": {"text": "dB"}},
+                    "camera": {"eye": {"x": 1.6, "y": -1.6, "z": 0.9}},
+                    "aspectmode": "manual", "aspectratio": {"x": 1, "y": 1.3, "z": 0.7},
+                },
+                "autosize": True,
+            },
+        }
+        self.plotly = pn.pane.Plotly(
+            self.figure, css_classes=["plot-surface3d"], sizing_mode="stretch_width", height=460,
+            config={"displaylogo": False, "responsive": True},
+        )
+        lo, hi = state.freq_range
+        klo, khi = state.k_range
+        self.mapper = LinearColorMapper(palette=Viridis256, low=-200, high=40)
+        self.map = figure(
+            name="map-fig", css_classes=["plot-map-fig"], x_axis_type="log", y_axis_type="log", height=460, sizing_mode="stretch_width",
+            x_range=Range1d(lo, hi), y_range=Range1d(klo, khi), tools="tap,pan,wheel_zoom,box_zoom,reset,save",
+            x_axis_label="frequency [Hz]", y_axis_label="K [N/m]", title="Top stage dB; tap to pick K (ridge: main peak)",
+            min_border_left=70,
+        )
+        self.map.toolbar.logo = None
+        self.image_src = ColumnDataSource(
+            data=dict(image=[np.zeros((1, 1))], x=[lo], y=[klo], dw=[hi - lo], dh=[khi - klo]), name="map-image-src"
+        )
+        self.image = self.map.image(image="image", x="x", y="y", dw="dw", dh="dh", source=self.image_src, color_mapper=self.mapper)
+        self.ridge_src = ColumnDataSource(data=dict(f=np.empty(0), k=np.empty(0)), name="map-ridge-src")
+        self.ridge_line = self.map.line("f", "k", source=self.ridge_src, line_color="white", line_width=2, legend_label="main peak")
+        self.ridge_pts = self.map.scatter("f", "k", source=self.ridge_src, size=3, color="white")
+        self.map.legend.location = "bottom_right"
+        self.map.legend.background_fill_alpha = 0.5
+        self.map.add_tools(HoverTool(renderers=[self.ridge_pts], tooltips=[("K", "@k{0.[000]a} N/m"), ("main peak", "@f{0,0.[00]} Hz")]))
+        self.map.add_tools(HoverTool(renderers=[self.image], tooltips=[("f", "$x{0,0.[00]} Hz"), ("K", "$y{0,0.[0]} N/m"), ("dB", "@image{0.0}")]))
+        self.k_span = Span(location=klo, dimension="width", line_color="#ff4081", line_dash="dashed", line_width=2, visible=False)
+        self.map.add_layout(self.k_span)
+        self.map.add_layout(ColorBar(color_mapper=self.mapper, title="dB", width=10), "right")
+        self.map.on_event(Tap, self._tap)
+        self.map_pane = pn.pane.Bokeh(self.map, css_classes=["plot-map"], sizing_mode="stretch_width")
+        self.drawn: dict | None = None
+        self._key = None
+
+    def _tap(self, event) -> None:
+        if event.y is not None:
+            self._on_pick_k(float(event.y))
+
+    def update(self, state) -> None:
+        key = (results.without_stiffness(state.stack), tuple(state.k_range), tuple(state.freq_range))
+        if key != self._key:
+            data = surface_data(state)
+            self.drawn = data
+            self._key = key
+            db = data["db"]
+            finite = db[np.isfinite(db)]
+            zmax = float(finite.max()) if finite.size else 0.0
+            zmin = max(float(finite.min()) if finite.size else -1.0, zmax - COLOR_SPAN_DB)
+            trace = self.figure["data"][0]
+            trace.update(x=data["k"], y=data["f"], z=db.T, cmin=zmin, cmax=zmax)  # plotly: z[j][i] at (x[i], y[j])
+            self.plotly.param.trigger("object")
+            flo, fhi = _edges(data["f"])
+            klo, khi = _edges(data["k"])
+            self.mapper.update(low=zmin, high=zmax)
+            self.image_src.data = dict(image=[db], x=[flo], y=[klo], dw=[fhi - flo], dh=[khi - klo])
+            ok = np.isfinite(data["ridge_f"])
+            self.ridge_src.data = dict(f=data["ridge_f"][ok], k=data["k"][ok])
+            self.map.x_range.update(start=flo, end=fhi)
+            self.map.y_range.update(start=klo, end=khi)
+        ks = state.k_selected
+        self.k_span.update(location=ks if ks is not None else state.k_range[0], visible=ks is not None)
