@@ -14,8 +14,6 @@ output (CSV, or JSON with ``--format json``) goes to standard output or ``--outp
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .budget import minimum_head_resonance, minimum_head_resonance_for_floor, noise_budget, sinusoid_gap_response
