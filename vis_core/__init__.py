@@ -40,6 +40,36 @@ from .rubber import (
     stiffness_from_load_deflection,
 )
 from .cases import PAPER_CASES, PaperCase, paper_case
+from .floor import (
+    FLOOR_CRITERIA,
+    FloorSpectrum,
+    VibrationCriterion,
+    convert_amplitude,
+    convert_psd,
+    criterion_spectrum,
+    psd_from_third_octave_rms,
+    third_octave_rms_from_psd,
+)
+from .spectrum_file import read_floor_spectrum
+from .head import head_transfer, head_transfer_db, head_transfer_magnitude
+from .budget import (
+    NoiseBudget,
+    cumulative_rms,
+    fig6_head_question,
+    minimum_head_resonance,
+    minimum_head_resonance_for_floor,
+    noise_budget,
+    sinusoid_gap_response,
+)
+from .design_space import (
+    AttenuationRequirement,
+    DesignLimits,
+    DesignSearchResult,
+    GapNoiseRequirement,
+    RubberProperties,
+    design_search,
+)
+from .damping_models import DampingComparison, compare_damping_models
 
 __all__ = [
     "DataFileError", "GridTooLargeError", "StackValueError", "Stack",
@@ -51,6 +81,13 @@ __all__ = [
     "MATERIALS", "Rubber", "RingdownFit", "StiffnessFit", "damping_from_decay", "fit_ringdown",
     "stiffness_from_load_deflection",
     "PAPER_CASES", "PaperCase", "paper_case",
+    "FLOOR_CRITERIA", "FloorSpectrum", "VibrationCriterion", "convert_amplitude", "convert_psd",
+    "criterion_spectrum", "psd_from_third_octave_rms", "third_octave_rms_from_psd",
+    "read_floor_spectrum", "head_transfer", "head_transfer_db", "head_transfer_magnitude",
+    "NoiseBudget", "cumulative_rms", "fig6_head_question", "minimum_head_resonance",
+    "minimum_head_resonance_for_floor", "noise_budget", "sinusoid_gap_response",
+    "AttenuationRequirement", "DesignLimits", "DesignSearchResult", "GapNoiseRequirement",
+    "RubberProperties", "design_search", "DampingComparison", "compare_damping_models",
 ]
 
 __version__ = "0.1.0"

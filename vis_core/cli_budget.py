@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .budget import minimum_head_resonance, minimum_head_resonance_for_floor, noise_budget, sinusoid_gap_response
-from .design_search import AttenuationRequirement, DesignLimits, GapNoiseRequirement, RubberProperties, as_rubber, design_search
+from .design_space import AttenuationRequirement, DesignLimits, GapNoiseRequirement, RubberProperties, as_rubber, design_search
 from .errors import DataFileError, StackValueError
 from .floor import FLOOR_CRITERIA, criterion_spectrum, default_frequency_grid
 from .spectrum_file import DEFAULT_MAX_BYTES, read_floor_spectrum

@@ -1,4 +1,4 @@
-"""Design search over n and plate mass (vis_core.design_search).
+"""Design search over n and plate mass (vis_core.design_space).
 
 References: the 50-digit dense solve of Eqs. 4–6 (tests/vis_core/reference.py), the
 closed-form modes of a uniform fixed–free chain (GUIDE §1), and vis_core.budget's
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from vis_core import budget as bd
-from vis_core import design_search as ds
+from vis_core import design_space as ds
 from vis_core.errors import StackValueError
 
 from .reference import mp_db, mp_stage_responses

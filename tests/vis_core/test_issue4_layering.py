@@ -3,7 +3,7 @@
 import subprocess
 import sys
 
-MODULES = ["floor", "spectrum_file", "head", "budget", "design_search", "damping_models", "cli_budget"]
+MODULES = ["floor", "spectrum_file", "head", "budget", "design_space", "damping_models", "cli_budget"]
 
 
 def test_issue4_modules_pull_in_no_ui_package():
