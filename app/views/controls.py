@@ -63,35 +63,35 @@ class ControlsView:
         w = pn.widgets
         slider = dict(sizing_mode="stretch_width", margin=(2, 8, 0, 8))
         entry = dict(width=110, margin=(14, 8, 0, 0))
-        self.preset = w.Select(name="Preset (paper case)", options=preset_options(), value=state.preset,
+        self.preset = w.Select(label="Preset (paper case)", options=preset_options(), value=state.preset,
                                css_classes=["ctl-preset"], sizing_mode="stretch_width")
-        self.n = w.IntSlider(name="n stages", start=1, end=st.N_MAX, value=state.n, css_classes=["ctl-n"], **slider)
-        self.n_entry = w.IntInput(name="", value=state.n, css_classes=["ctl-n-entry"], **entry)
-        self.mass = w.FloatSlider(name="M per stage [kg]", start=MASS_EXP[0], end=MASS_EXP[1], step=0.01,
+        self.n = w.IntSlider(label="n stages", start=1, end=st.N_MAX, value=state.n, css_classes=["ctl-n"], **slider)
+        self.n_entry = w.IntInput(label="", value=state.n, css_classes=["ctl-n-entry"], **entry)
+        self.mass = w.FloatSlider(label="M per stage [kg]", start=MASS_EXP[0], end=MASS_EXP[1], step=0.01,
                                   value=_exp(state.mass, *MASS_EXP), format=LOG_FORMAT, css_classes=["ctl-mass"], **slider)
-        self.mass_entry = w.FloatInput(name="", value=state.mass, format="0.[00000]", css_classes=["ctl-mass-entry"], **entry)
-        self.k = w.FloatSlider(name="K [N/m]", start=K_EXP[0], end=K_EXP[1], step=0.01,
+        self.mass_entry = w.FloatInput(label="", value=state.mass, format="0.[00000]", css_classes=["ctl-mass-entry"], **entry)
+        self.k = w.FloatSlider(label="K [N/m]", start=K_EXP[0], end=K_EXP[1], step=0.01,
                                value=_exp(state.stiffness, *K_EXP), format=LOG_FORMAT, css_classes=["ctl-k"], **slider)
-        self.k_entry = w.FloatInput(name="", value=state.stiffness, css_classes=["ctl-k-entry"], **entry)
-        self.c = w.FloatSlider(name="C [N·s/m] (0 via the box)", start=C_EXP[0], end=C_EXP[1], step=0.01,
+        self.k_entry = w.FloatInput(label="", value=state.stiffness, css_classes=["ctl-k-entry"], **entry)
+        self.c = w.FloatSlider(label="C [N·s/m] (0 via the box)", start=C_EXP[0], end=C_EXP[1], step=0.01,
                                value=_exp(state.damping, *C_EXP), format=LOG_FORMAT, css_classes=["ctl-c"], **slider)
-        self.c_entry = w.FloatInput(name="", value=state.damping, css_classes=["ctl-c-entry"], **entry)
-        self.eta = w.FloatSlider(name="loss factor η", start=ETA_RANGE[0], end=ETA_RANGE[1], step=0.01,
+        self.c_entry = w.FloatInput(label="", value=state.damping, css_classes=["ctl-c-entry"], **entry)
+        self.eta = w.FloatSlider(label="loss factor η", start=ETA_RANGE[0], end=ETA_RANGE[1], step=0.01,
                                  value=min(state.loss_factor, ETA_RANGE[1]), css_classes=["ctl-eta"], **slider)
-        self.eta_entry = w.FloatInput(name="", value=state.loss_factor, css_classes=["ctl-eta-entry"], **entry)
+        self.eta_entry = w.FloatInput(label="", value=state.loss_factor, css_classes=["ctl-eta-entry"], **entry)
         lo, hi = state.freq_range
-        self.freq = w.RangeSlider(name="frequency range [Hz]", start=F_EXP[0], end=F_EXP[1], step=0.01,
+        self.freq = w.RangeSlider(label="frequency range [Hz]", start=F_EXP[0], end=F_EXP[1], step=0.01,
                                   value=(_exp(lo, *F_EXP), _exp(hi, *F_EXP)), format=LOG_FORMAT,
                                   css_classes=["ctl-freq"], **slider)
-        self.fmin_entry = w.FloatInput(name="f min [Hz]", value=lo, css_classes=["ctl-fmin-entry"], width=120, margin=(0, 8))
-        self.fmax_entry = w.FloatInput(name="f max [Hz]", value=hi, css_classes=["ctl-fmax-entry"], width=120, margin=(0, 8))
-        self.target = w.FloatSlider(name="target attenuation [dB]", start=TARGET_RANGE[0], end=TARGET_RANGE[1], step=1,
+        self.fmin_entry = w.FloatInput(label="f min [Hz]", value=lo, css_classes=["ctl-fmin-entry"], width=120, margin=(0, 8))
+        self.fmax_entry = w.FloatInput(label="f max [Hz]", value=hi, css_classes=["ctl-fmax-entry"], width=120, margin=(0, 8))
+        self.target = w.FloatSlider(label="target attenuation [dB]", start=TARGET_RANGE[0], end=TARGET_RANGE[1], step=1,
                                     value=float(np.clip(state.target_db, *TARGET_RANGE)), css_classes=["ctl-target"], **slider)
-        self.target_entry = w.FloatInput(name="", value=state.target_db, css_classes=["ctl-target-entry"], **entry)
-        self.stages = w.MultiChoice(name="also show stages", options=self._stage_options(state.n), value=list(state.stages),
+        self.target_entry = w.FloatInput(label="", value=state.target_db, css_classes=["ctl-target-entry"], **entry)
+        self.stages = w.MultiChoice(label="also show stages", options=self._stage_options(state.n), value=list(state.stages),
                                     css_classes=["ctl-stages"], sizing_mode="stretch_width", placeholder="top stage only")
         self.mode = w.RadioButtonGroup(options=["uniform", "per stage"], value=state.mode, css_classes=["ctl-mode"],
-                                       button_type="primary", button_style="outline", sizing_mode="stretch_width")
+                                       color="primary", variant="outline", sizing_mode="stretch_width")
         self.table = w.Tabulator(
             pd.DataFrame(state.table_rows()), show_index=False, css_classes=["table-stages"], sizing_mode="stretch_width",
             editors={"stage": None, "M [kg]": {"type": "number", "step": "any"}, "K [N/m]": {"type": "number", "step": "any"},
@@ -100,18 +100,18 @@ class ControlsView:
             layout="fit_columns", max_height=330, visible=state.mode == "per stage", margin=(0, 8),
         )
         self.compare = w.RadioButtonGroup(options=["off", "n values", "pinned"], value=state.compare,
-                                          css_classes=["ctl-compare"], button_type="primary", button_style="outline",
+                                          css_classes=["ctl-compare"], color="primary", variant="outline",
                                           sizing_mode="stretch_width")
-        self.compare_n = w.TextInput(name="n values to compare", value=_csv_numbers(state.compare_n),
+        self.compare_n = w.TextInput(label="n values to compare", value=_csv_numbers(state.compare_n),
                                      css_classes=["ctl-compare-n"], sizing_mode="stretch_width")
-        self.pin = w.Button(name="Pin current design", css_classes=["btn-pin"], button_type="default", sizing_mode="stretch_width")
-        self.clear_pins = w.Button(name="Clear pins", css_classes=["btn-clear-pins"], sizing_mode="stretch_width")
-        self.clear_k = w.Button(name="Remove K picked on the map", css_classes=["btn-clear-k"], sizing_mode="stretch_width",
+        self.pin = w.Button(label="Pin current design", css_classes=["btn-pin"], sizing_mode="stretch_width")
+        self.clear_pins = w.Button(label="Clear pins", css_classes=["btn-clear-pins"], sizing_mode="stretch_width")
+        self.clear_k = w.Button(label="Remove K picked on the map", css_classes=["btn-clear-k"], sizing_mode="stretch_width",
                                 disabled=state.k_selected is None)
         klo, khi = state.k_range
-        self.kmin_entry = w.FloatInput(name="surface K min [N/m]", value=klo, css_classes=["ctl-kmin-entry"], width=120, margin=(0, 8))
-        self.kmax_entry = w.FloatInput(name="surface K max [N/m]", value=khi, css_classes=["ctl-kmax-entry"], width=120, margin=(0, 8))
-        self.trend_c = w.TextInput(name="peak-trend C values [N·s/m]", value=_csv_numbers(state.trend_dampings),
+        self.kmin_entry = w.FloatInput(label="surface K min [N/m]", value=klo, css_classes=["ctl-kmin-entry"], width=120, margin=(0, 8))
+        self.kmax_entry = w.FloatInput(label="surface K max [N/m]", value=khi, css_classes=["ctl-kmax-entry"], width=120, margin=(0, 8))
+        self.trend_c = w.TextInput(label="peak-trend C values [N·s/m]", value=_csv_numbers(state.trend_dampings),
                                    css_classes=["ctl-trend-c"], sizing_mode="stretch_width")
         self._wire()
 

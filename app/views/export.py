@@ -76,7 +76,7 @@ class ExportView:
         def text_file(fn):
             return safe(s, lambda: io.StringIO(fn(s)), "the export")
 
-        common = dict(sizing_mode="stretch_width", button_type="default", margin=(2, 8))
+        common = dict(sizing_mode="stretch_width", margin=(2, 8))
         self.curves = pn.widgets.FileDownload(callback=text_file(curves_csv), filename="stm-vis-bode.csv",
                                               label="Bode curves (CSV)", css_classes=["dl-curves-csv"], **common)
         self.surface = pn.widgets.FileDownload(callback=text_file(surface_csv), filename="stm-vis-surface.csv",
