@@ -398,10 +398,11 @@ class Session:
 
     def find(self, name: str | None = None, *, title: str | None = None,
              css_class: str | None = None) -> dict:
-        """First model matching Bokeh type ``name``, ``title`` and/or a CSS class."""
+        """First model matching Bokeh type ``name`` (``Button`` also finds Panel's
+        ``panel.models.widgets.Button``), ``title`` and/or a CSS class."""
         for model in self.models.values():
             attrs = model.get("attributes", {})
-            if name is not None and model["name"] != name:
+            if name is not None and model["name"] != name and not model["name"].endswith("." + name):
                 continue
             if title is not None and attrs.get("title") != title and attrs.get("name") != title:
                 continue
@@ -446,8 +447,10 @@ class Session:
         return self.status_at - t0
 
     async def click(self, model_id: str, event: str = "button_click", *, wait: bool = True,
-                    timeout: float | None = None) -> float:
-        """Send a model event such as a Button's ``button_click``."""
+                    timeout: float | None = None,
+                    until: Callable[[list[dict]], bool] | None = None) -> float:
+        """Send a model event such as a Button's ``button_click``; seconds until a patch
+        for which ``until(events)`` holds (default: a result patch)."""
         content = {"events": [{"kind": "MessageSent", "msg_type": "bokeh_event",
                                "msg_data": {"type": "event", "name": event,
                                             "values": {"type": "map", "entries": [["model", {"id": model_id}]]}}}]}
@@ -456,17 +459,17 @@ class Session:
         await self.request("PATCH-DOC", content, timeout)
         if not wait:
             return 0.0
-        return await self.wait_result(t0, start_index, {model_id}, timeout or self.timeout)
+        return await self.wait_result(t0, start_index, {model_id}, timeout or self.timeout, until)
 
     async def wait_result(self, t0: float, start_index: int, exclude_ids: set[str],
-                          timeout: float) -> float:
+                          timeout: float, until: Callable[[list[dict]], bool] | None = None) -> float:
         deadline = t0 + timeout
         index = start_index
         while True:
             while index < len(self.patches):
                 arrived, events = self.patches[index]
                 index += 1
-                if _is_result(events, exclude_ids):
+                if (until(events) if until else _is_result(events, exclude_ids)):
                     return arrived - t0
             remaining = deadline - time.perf_counter()
             if remaining <= 0 or self.closed.is_set():

@@ -15,7 +15,7 @@ import pytest
 
 from benchmarks.load import Server, free_port, start_server, wait_http_ok
 from deploy_support import (NGINX, OPENSSL, PROBE_MAIN, Nginx, nginx_main_conf,
-                            render_site_conf, require)
+                            render_site_conf, require, require_dashboard)
 
 
 @pytest.fixture(scope="session")
@@ -91,3 +91,24 @@ def nginx(two_workers, tls_cert, tmp_path):
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait(10)
+
+
+#: Settings of the shared dashboard server: closed sessions are discarded within ~2 s (so RSS
+#: after close can be measured), and client messages over 4 MiB close the socket.
+DASHBOARD_ENV = {
+    "STM_VIS_CHECK_UNUSED_SESSIONS_MS": "1000",
+    "STM_VIS_UNUSED_SESSION_LIFETIME_MS": "1000",
+    "STM_VIS_WEBSOCKET_MAX_MESSAGE_BYTES": str(4 * 2**20),
+    "STM_VIS_LOG_LEVEL": "warning",
+}
+
+
+@pytest.fixture(scope="session")
+def dashboard(tmp_path_factory) -> Server:
+    """app/ served once for the whole session through deploy/serve.sh on 127.0.0.1."""
+    app = require_dashboard()
+    server = start_server(app, env=DASHBOARD_ENV, log_dir=tmp_path_factory.mktemp("dashboard"))
+    try:
+        yield server
+    finally:
+        server.stop()

@@ -186,3 +186,48 @@ def chromium_page(**context_options):
             yield page, console, requests
         finally:
             browser.close()
+
+
+async def interference(url: str, heavy, probe_selector: dict, *, probe_period: float = 0.2,
+                       tail: float = 0.5, **session_kwargs) -> tuple[float, list[float]]:
+    """Run ``heavy(session)`` in one session while another moves a slider every
+    ``probe_period`` s. Returns (seconds the heavy action took, the probe's latencies [s]).
+
+    The probe's latency includes any time its message waited for the server's event loop, so
+    a callback that blocks the loop shows up as a latency about as long as the block.
+    """
+    import asyncio
+    import time
+
+    from benchmarks.load import Session, slider_values
+
+    heavy_session = await Session(url, **session_kwargs).open()
+    probe_session = await Session(url, **session_kwargs).open()
+    slider = probe_session.find(**probe_selector)
+    values = slider_values(slider)
+    latencies: list[float] = []
+    done = asyncio.Event()
+
+    async def probe():
+        tick = 0
+        while not done.is_set():
+            value = values[tick % 2]
+            latencies.append(await probe_session.change(
+                slider["id"], {"value": value, "value_throttled": value}, timeout=60))
+            tick += 1
+            await asyncio.sleep(probe_period)
+
+    # Warm the probe's own path first, so that its first latency is not an import or cache miss.
+    for value in values:
+        await probe_session.change(slider["id"], {"value": value, "value_throttled": value}, timeout=60)
+    task = asyncio.get_running_loop().create_task(probe())
+    await asyncio.sleep(tail)
+    start = time.perf_counter()
+    await heavy(heavy_session)
+    heavy_s = time.perf_counter() - start
+    await asyncio.sleep(tail)
+    done.set()
+    await asyncio.wait_for(task, 60)
+    for s in (heavy_session, probe_session):
+        await s.close()
+    return heavy_s, latencies
