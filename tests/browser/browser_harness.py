@@ -106,7 +106,7 @@ class PanelServer:
             raise RuntimeError(f"no dashboard to serve: {self.app_dir}/main.py does not exist")
         self.port = self.port or free_port()
         ARTIFACTS_DIR.mkdir(exist_ok=True)
-        self.log_path = self.log_path or ARTIFACTS_DIR / f"panel-serve-{self.port}.log"
+        self.log_path = self.log_path or ARTIFACTS_DIR / "panel-serve.log"
         self._log = open(self.log_path, "wb")
         cmd = [
             sys.executable, "-m", "panel", "serve", str(self.app_dir),
@@ -194,14 +194,32 @@ class ConsoleLog:
 
     def __init__(self, page):
         self.messages: list[tuple[str, str]] = []
+        self._errors: list[str] = []
         self.page_errors: list[str] = []
-        page.on("console", lambda m: self.messages.append((m.type, m.text)))
-        page.on("pageerror", lambda e: self.page_errors.append(f"{e.name}: {e.message}\n{e.stack or ''}"))
+        self.failed_requests: list[str] = []
+        page.on("console", self._on_console)
+        page.on("pageerror", self._on_page_error)
+        page.on("requestfailed", self._on_request_failed)
+
+    def _on_console(self, m) -> None:
+        self.messages.append((m.type, m.text))
+        if m.type == "error" and not any(i in m.text for i in self.IGNORED):
+            loc = m.location or {}
+            where = f" ({loc.get('url', '')}:{loc.get('lineNumber', '')})" if loc.get("url") else ""
+            self._errors.append(f"console.error: {m.text}{where}")
+
+    def _on_page_error(self, e) -> None:
+        text = f"{e.name}: {e.message}\n{e.stack or ''}"
+        self.page_errors.append(text)
+        self._errors.append(f"uncaught {text}")
+
+    def _on_request_failed(self, r) -> None:
+        self.failed_requests.append(f"{r.method} {r.url}: {r.failure}")
+        self._errors.append(f"request failed: {r.method} {r.url} ({r.failure})")
 
     def errors(self) -> list[str]:
-        errs = [text for kind, text in self.messages if kind == "error"]
-        errs = [e for e in errs if not any(i in e for i in self.IGNORED)]
-        return errs + self.page_errors
+        """Console errors, uncaught exceptions and failed requests, in the order they happened."""
+        return list(self._errors)
 
     def saw(self, fragment: str) -> bool:
         return any(fragment in text for _, text in self.messages)
@@ -313,11 +331,19 @@ def wait_for_revision(page, action, *, timeout_ms: int = 30_000, quiet_ms: int =
     before = status(page)
     action()
     page.evaluate(_DEEP_QUERY_JS)
-    page.wait_for_function(
-        """(r0) => { const el = window.__stmDeepQuery('.app-status-inner');
-                     return el && Number(el.dataset.revision) > r0 && el.dataset.busy === 'false'; }""",
-        arg=before["revision"], timeout=timeout_ms, polling=25,
-    )
+    try:
+        page.wait_for_function(
+            """(r0) => { const el = window.__stmDeepQuery('.app-status-inner');
+                         return el && Number(el.dataset.revision) > r0 && el.dataset.busy === 'false'; }""",
+            arg=before["revision"], timeout=timeout_ms, polling=25,
+        )
+    except Exception as exc:
+        if "Timeout" not in type(exc).__name__:
+            raise
+        raise AssertionError(
+            f"the dashboard accepted no change within {timeout_ms / 1000:g} s of the action "
+            f"(status before {before}, now {status(page)}; error shown: {error_text(page)!r})"
+        ) from None
     wait_for_quiet(page, quiet_ms=quiet_ms, timeout_ms=timeout_ms)
     return status(page)
 
@@ -327,13 +353,30 @@ def wait_for_refusal(page, action, *, timeout_ms: int = 30_000, quiet_ms: int = 
     before = status(page)
     action()
     page.evaluate(_DEEP_QUERY_JS)
-    page.wait_for_function(
-        """(e0) => { const el = window.__stmDeepQuery('.app-status-inner');
-                     return el && Number(el.dataset.errors) > e0; }""",
-        arg=before["errors"], timeout=timeout_ms, polling=25,
-    )
+    try:
+        page.wait_for_function(
+            """(e0) => { const el = window.__stmDeepQuery('.app-status-inner');
+                         return el && Number(el.dataset.errors) > e0; }""",
+            arg=before["errors"], timeout=timeout_ms, polling=25,
+        )
+    except Exception as exc:
+        if "Timeout" not in type(exc).__name__:
+            raise
+        raise AssertionError(
+            f"the dashboard did not refuse the input within {timeout_ms / 1000:g} s "
+            f"(status before {before}, now {status(page)})"
+        ) from None
     wait_for_quiet(page, quiet_ms=quiet_ms, timeout_ms=timeout_ms)
     return status(page)
+
+
+def error_text(page) -> str | None:
+    """Text of the visible error message (`.msg-error`), None when none is visible."""
+    loc = page.locator(".msg-error")
+    for i in range(loc.count()):
+        if loc.nth(i).is_visible():
+            return loc.nth(i).inner_text().strip()
+    return None
 
 
 def open_dashboard(page, url: str, *, timeout_ms: int = 60_000) -> None:
@@ -516,11 +559,47 @@ def select_option(page, css_class: str, value: str) -> None:
 SCREENSHOT_MASKS = (".app-status",)
 
 
+def preset_labels() -> dict[str, str]:
+    """{case id: label shown in the preset selector}.  Panel's Select sends labels, not ids, so
+    the label is what we pick; it is '<figure>: <title>' of vis_core.PAPER_CASES (app/views/
+    controls.py: preset_options) -- if that format changes, picking a preset fails loudly."""
+    if str(REPO_ROOT) not in sys.path:
+        sys.path.insert(0, str(REPO_ROOT))
+    import vis_core as vc
+
+    labels = {"custom": "custom (your design)"}
+    labels.update({cid: f"{case.figure}: {case.title}" for cid, case in vc.PAPER_CASES.items()})
+    return labels
+
+
+def current_preset(page) -> str:
+    """The case id of the preset selector's current option."""
+    label = page.locator(".ctl-preset select").first.evaluate("(el) => el.options[el.selectedIndex].text")
+    by_label = {v: k for k, v in preset_labels().items()}
+    if label not in by_label:
+        raise AssertionError(f"unknown preset option {label!r}; known: {sorted(by_label)}")
+    return by_label[label]
+
+
+def choose_preset(page, case_id: str) -> None:
+    page.locator(".ctl-preset select").first.select_option(label=preset_labels()[case_id])
+
+
+def reset_to_preset(page, case_id: str) -> None:
+    """Bring every control to paper case ``case_id``, even if that preset is already chosen
+    (view settings such as the frequency range do not leave a preset): via 'custom'."""
+    if current_preset(page) == case_id:
+        wait_for_revision(page, lambda: choose_preset(page, "custom"))
+    if current_preset(page) != case_id:
+        wait_for_revision(page, lambda: choose_preset(page, case_id))
+    page.evaluate("() => window.scrollTo(0, 0)")
+
+
 def show_preset(page, case_id: str) -> None:
     """Choose a paper case in the preset selector and wait until every view has drawn it."""
-    if page.locator(".ctl-preset select").first.input_value() == case_id:
+    if current_preset(page) == case_id:
         return
-    wait_for_revision(page, lambda: select_option(page, "ctl-preset", case_id))
+    wait_for_revision(page, lambda: choose_preset(page, case_id))
 
 
 def capture(page, *, full_page: bool = True, masks=SCREENSHOT_MASKS) -> bytes:
@@ -529,3 +608,43 @@ def capture(page, *, full_page: bool = True, masks=SCREENSHOT_MASKS) -> bytes:
     mask = [page.locator(m) for m in masks if page.locator(m).count()]
     return page.screenshot(full_page=full_page, animations="disabled", caret="hide",
                            mask=mask, mask_color="#888888", scale="css")
+
+
+# --------------------------------------------------------------------------------------------
+# Reading the key numbers (`.key-numbers`: cards of label/value and a line with the design)
+# --------------------------------------------------------------------------------------------
+
+def key_numbers(page) -> dict[str, str]:
+    """{label: displayed value} of the key-number cards."""
+    return page.locator(".key-numbers").first.evaluate(
+        """(el) => Object.fromEntries(Array.from((el.shadowRoot || el).querySelectorAll('.kn-card'), (c) => [
+             c.querySelector('.kn-label').textContent.trim(), c.querySelector('.kn-value').textContent.trim()]))"""
+    )
+
+
+
+def design_line(page) -> dict:
+    """The design as the key numbers state it: n, M, K, C, eta (uniform) or n and per_stage=True."""
+    import re
+
+    text = page.locator(".key-numbers .kn-sub").first.inner_text()
+    out: dict = {"text": text}
+    m = re.search(r"n = (\d+)", text)
+    out["n"] = int(m.group(1)) if m else None
+    out["per_stage"] = "per-stage" in text
+    for key, pat in (("M", r"M = ([-+0-9.eE]+) kg"), ("K", r"K = ([-+0-9.eE]+) N/m"),
+                     ("C", r"C = ([-+0-9.eE]+) N·s/m"), ("eta", r"η = ([-+0-9.eE]+)")):
+        m = re.search(pat, text)
+        out[key] = float(m.group(1)) if m else None
+    m = re.search(r"preset (\S+)", text)
+    out["preset"] = m.group(1) if m else None
+    return out
+
+
+def parse_hz(text: str) -> float:
+    """'925 Hz' / '9.25 kHz' -> Hz; '—' -> nan."""
+    t = text.replace("\u2009", " ").strip()
+    if t in ("—", "-", ""):
+        return float("nan")
+    value, unit = t.split()
+    return float(value) * {"Hz": 1.0, "kHz": 1e3, "MHz": 1e6}[unit]

@@ -9,6 +9,7 @@ into a failure by ``pytest_runtest_makereport`` below.  Locally they skip with t
 
 from __future__ import annotations
 
+import contextlib
 import re
 import sys
 from dataclasses import dataclass, field
@@ -79,19 +80,21 @@ def dashboard_server():
     server.stop()
 
 
+#: Every test starts from this paper case (one uniform 6-stage design, one curve, compare off):
+#: choosing a preset sets every control, so it is a full reset in one or two updates.
+BASE_PRESET = "viton"
+
+
 @dataclass
 class Dashboard:
-    """One open dashboard page and what it logged."""
+    """The open dashboard page and what it logged."""
 
     page: object
     console: bh.ConsoleLog
     url: str
+    context: object = None
     allow_console_errors: bool = False
-    notes: list[str] = field(default_factory=list)
-
-    def update(self, action, **kw):
-        """Run ``action`` and wait until the server's reply has been applied and drawn."""
-        return bh.wait_for_update(self.page, action, **kw)
+    errors_seen: int = 0  # console errors before the current test
 
     def change(self, action, **kw) -> dict:
         """Run ``action`` (an accepted design change) and wait until every view has drawn it."""
@@ -110,41 +113,83 @@ class Dashboard:
     def sources(self):
         return bh.column_data_sources(self.page)
 
-    def plotly(self):
-        return bh.plotly_figure(self.page)
+    def plotly(self, selector: str = ".plot-surface3d .js-plotly-plot"):
+        return bh.plotly_figure(self.page, selector)
+
+    def new_errors(self) -> list[str]:
+        return self.console.errors()[self.errors_seen:]
 
 
 def _safe_name(nodeid: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", nodeid)[-150:]
 
 
-@pytest.fixture
-def context(browser, request):
+def _open(browser, server) -> Dashboard:
     ctx = bh.new_context(browser)
-    yield ctx
-    ctx.close()
+    page = ctx.new_page()
+    page.set_default_timeout(30_000)
+    console = bh.ConsoleLog(page)
+    bh.open_dashboard(page, server.url)
+    return Dashboard(page=page, console=console, url=server.url, context=ctx)
+
+
+def _open_or_explain(browser, server) -> Dashboard:
+    try:
+        return _open(browser, server)
+    except Exception as exc:  # noqa: BLE001 - explain with the server's side of the story
+        raise RuntimeError(
+            f"the dashboard did not open at {server.url}: {str(exc).splitlines()[0]}\n"
+            f"--- end of {server.log_path} ---\n{server.log_text(3000)}"
+        ) from None
+
+
+@pytest.fixture(scope="session")
+def shared_dashboard(browser, dashboard_server):
+    """One page for the whole session: a dashboard session costs 10-25 s to open on 2 cores.
+
+    If the page cannot be opened, every later test fails at once with the same explanation
+    instead of waiting for its own timeout."""
+    holder: dict = {"dash": None, "broken": None}
+    try:
+        holder["dash"] = _open_or_explain(browser, dashboard_server)
+    except RuntimeError as exc:
+        holder["broken"] = str(exc)
+    yield holder
+    if holder["dash"] is not None:
+        holder["dash"].context.close()
 
 
 @pytest.fixture
-def dashboard(context, dashboard_server, request):
-    page = context.new_page()
-    page.set_default_timeout(20_000)
-    console = bh.ConsoleLog(page)
-    bh.open_dashboard(page, dashboard_server.url)
-    dash = Dashboard(page=page, console=console, url=dashboard_server.url)
+def dashboard(shared_dashboard, browser, dashboard_server, request):
+    """The shared page, reset to BASE_PRESET; fails the test if the page logged errors meanwhile."""
+    if shared_dashboard["broken"]:
+        pytest.fail(shared_dashboard["broken"], pytrace=False)
+    dash = shared_dashboard["dash"]
+    try:
+        healthy = not dash.page.is_closed() and bh.status(dash.page)["busy"] == "false"
+    except Exception:  # noqa: BLE001 - a crashed or closed page
+        healthy = False
+    if not healthy:  # a previous test broke the page: start a new session
+        with contextlib.suppress(Exception):
+            dash.context.close()
+        try:
+            dash = shared_dashboard["dash"] = _open_or_explain(browser, dashboard_server)
+        except RuntimeError as exc:
+            shared_dashboard["broken"] = str(exc)
+            pytest.fail(str(exc), pytrace=False)
+    bh.reset_to_preset(dash.page, BASE_PRESET)
+    dash.allow_console_errors = False
+    dash.errors_seen = len(dash.console.errors())
     yield dash
     rep = getattr(request.node, "rep_call", None)
     if rep is not None and rep.failed:
         bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
         stem = bh.ARTIFACTS_DIR / _safe_name(request.node.nodeid)
-        try:
-            page.screenshot(path=f"{stem}.failure.png")
-        except Exception:  # the page may be gone; the failure itself is what matters
-            pass
+        with contextlib.suppress(Exception):  # the page may be gone; the failure itself is what matters
+            dash.page.screenshot(path=f"{stem}.failure.png", full_page=True)
         (bh.ARTIFACTS_DIR / f"{stem.name}.console.txt").write_text(
-            "\n".join(f"{k}: {t}" for k, t in console.messages) + "\n" + "\n".join(console.page_errors)
+            "\n".join(f"{k}: {t}" for k, t in dash.console.messages) + "\n" + "\n".join(dash.console.page_errors)
         )
-    errors = [] if dash.allow_console_errors else console.errors()
-    page.close()
+    errors = [] if dash.allow_console_errors else dash.new_errors()
     if errors and rep is not None and rep.passed:
-        pytest.fail("the page logged errors:\n" + "\n".join(errors), pytrace=False)
+        pytest.fail("the page logged errors during this test:\n" + "\n".join(errors), pytrace=False)
