@@ -58,7 +58,7 @@ from bokeh.client.websocket import WebSocketClientConnectionWrapper
 from bokeh.protocol import Protocol
 from bokeh.protocol.receiver import Receiver
 from tornado.httpclient import AsyncHTTPClient, HTTPClientError, HTTPRequest
-from tornado.websocket import websocket_connect
+from tornado.websocket import WebSocketClosedError, websocket_connect
 
 REPO = Path(__file__).resolve().parents[1]
 SERVE_SH = REPO / "deploy" / "serve.sh"
@@ -327,6 +327,9 @@ class Session:
         reply = await self.request("PULL-DOC-REQ", {})
         self.doc = reply.content["doc"]
         self.models = {m["id"]: m for m in iter_models(self.doc)}
+        if not self.doc.get("roots"):
+            raise LoadError("the server sent an empty document: the app raised while building "
+                            "the page (see the server log)")
         # What BokehJS sends once the page is rendered: Panel runs its onload callbacks and
         # only then treats the session as loaded (without it, some updates are never sent).
         await self.request("PATCH-DOC", {"events": [{
@@ -369,6 +372,7 @@ class Session:
             for future in self._replies.values():
                 if not future.done():
                     future.set_exception(LoadError("connection closed"))
+                    future.exception()  # retrieved by request(), or by nobody: no warning
 
     def _note_status(self, events: list[dict]) -> None:
         for event in events:
@@ -385,9 +389,13 @@ class Session:
         self._replies[msgid] = future
         if self._ws is None or self.closed.is_set():
             raise LoadError("session is closed")
-        await self._ws.write_message(json.dumps({"msgid": msgid, "msgtype": msgtype}))
-        await self._ws.write_message("{}")
-        await self._ws.write_message(json.dumps(content))
+        try:
+            await self._ws.write_message(json.dumps({"msgid": msgid, "msgtype": msgtype}))
+            await self._ws.write_message("{}")
+            await self._ws.write_message(json.dumps(content))
+        except WebSocketClosedError:
+            self._replies.pop(msgid, None)
+            raise LoadError(f"{msgtype}: the server closed the connection") from None
         try:
             reply = await asyncio.wait_for(future, timeout or self.timeout)
         finally:

@@ -42,8 +42,10 @@ def require(condition: bool, why: str) -> None:
 
 
 def require_dashboard() -> Path:
-    require((APP_DIR / "main.py").is_file(), f"the dashboard {APP_DIR}/main.py does not exist yet")
-    return APP_DIR
+    """app/, or the directory app named by STM_VIS_TEST_APP (e.g. a snapshot of a commit)."""
+    app = Path(os.environ.get("STM_VIS_TEST_APP", APP_DIR))
+    require((app / "main.py").is_file(), f"the dashboard {app}/main.py does not exist yet")
+    return app
 
 
 # The probe app: a slider whose value recomputes a line (a ColumnDataSource patch), the PID of
