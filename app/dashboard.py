@@ -37,6 +37,11 @@ log = logging.getLogger("stm_vis.app")
 #: A step-2 computation slower than this shows the loading indicator next time [s].
 SLOW_S = 0.3
 
+#: Keep the key numbers in sight: the first block of the scrolling main area sticks to its top.
+STICKY_CSS = """
+#main > .card-margin:first-child { position: sticky; top: 0; z-index: 30; background: var(--background-color, #ffffff); }
+"""
+
 TITLE = "stm-vis · STM vibration isolation stack (Oliva et al., RSI 63, 3326, 1992)"
 
 
@@ -214,5 +219,6 @@ class Dashboard:
             font=SYSTEM_FONT,
             font_url="",  # offline: no Google Fonts (the FAST default)
             main_layout=None,
+            raw_css=[STICKY_CSS],
         )
         return tmpl

@@ -33,6 +33,14 @@ def _frozen(a) -> np.ndarray:
     return a
 
 
+def _finite_or_nan(a) -> np.ndarray:
+    """Copy with ±inf (an undamped resonance hit exactly by the grid) as NaN: plots draw a gap."""
+    a = np.array(a, dtype=float, copy=True)
+    a[~np.isfinite(a)] = np.nan
+    a.setflags(write=False)
+    return a
+
+
 @dataclass(frozen=True)
 class Curve:
     """One Bode curve: frequencies [Hz], magnitude [dB], unwrapped phase [deg]."""
@@ -47,8 +55,9 @@ class Curve:
 @lru_cache(maxsize=64)
 def stage_curves(stack: vc.Stack, freq: tuple, stages: tuple) -> tuple:
     """(magnitude_db (s, m), phase_deg (s, m)) of 0-based ``stages``; Eq. 7."""
-    resp = vc.frequency_response(stack, logspace(freq), stages=list(stages))
-    return _frozen(resp.magnitude_db), _frozen(resp.phase_deg)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        resp = vc.frequency_response(stack, logspace(freq), stages=list(stages))
+    return _finite_or_nan(resp.magnitude_db), _finite_or_nan(resp.phase_deg)
 
 
 @dataclass(frozen=True)
@@ -86,7 +95,8 @@ def key_numbers(stack: vc.Stack, target_db: float) -> KeyNumbers:
 @lru_cache(maxsize=16)
 def surface(stack: vc.Stack, k: tuple, freq: tuple) -> np.ndarray:
     """Top-stage dB on the (K, f) grid, shape (len K, len f) (Fig. 4)."""
-    return _frozen(vc.surface_db(stack, logspace(k), logspace(freq)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _finite_or_nan(vc.surface_db(stack, logspace(k), logspace(freq)))
 
 
 @lru_cache(maxsize=16)

@@ -122,7 +122,7 @@ class BodeView:
                                   x_offset=4, y_offset=3)
         self.iso_span = Span(location=lo, dimension="height", line_color="#2e7d32", line_dash="dashed", line_width=1.5, visible=False)
         self.iso_label = Label(x=lo, y=0, y_units="screen", text="", text_font_size="9pt", text_color="#2e7d32",
-                               x_offset=4, y_offset=6, visible=False)
+                               x_offset=-4, y_offset=6, text_align="right", visible=False)
         self.phase_iso_span = Span(location=lo, dimension="height", line_color="#2e7d32", line_dash="dashed", line_width=1, visible=False)
         self.mag.add_layout(self.target_span)
         self.mag.add_layout(self.target_label)

@@ -20,11 +20,16 @@ import vis_core as vc
 from app import state as st
 from app.safety import safe
 
-LOG_FORMAT = CustomJSTickFormatter(code="""
+_LOG_FORMAT_JS = """
     const v = Math.pow(10, tick);
     if (v >= 1e4 || v < 1e-2) { return v.toExponential(2).replace('e+', 'e'); }
-    return v.toPrecision(3).replace(/\\.?0+$/, '');
-""")
+    return String(Number(v.toPrecision(3)));
+"""
+
+
+def log_format() -> CustomJSTickFormatter:
+    """Slider label showing 10**value. A new model per widget: a Bokeh model belongs to one document."""
+    return CustomJSTickFormatter(code=_LOG_FORMAT_JS)
 
 #: Slider ranges (log10 of the value); the state's hard bounds are wider and reachable by the entries.
 MASS_EXP = (-3.0, 2.0)  # 1 g .. 100 kg
@@ -68,20 +73,20 @@ class ControlsView:
         self.n = w.IntSlider(label="n stages", start=1, end=st.N_MAX, value=state.n, css_classes=["ctl-n"], **slider)
         self.n_entry = w.IntInput(label="", value=state.n, css_classes=["ctl-n-entry"], **entry)
         self.mass = w.FloatSlider(label="M per stage [kg]", start=MASS_EXP[0], end=MASS_EXP[1], step=0.01,
-                                  value=_exp(state.mass, *MASS_EXP), format=LOG_FORMAT, css_classes=["ctl-mass"], **slider)
+                                  value=_exp(state.mass, *MASS_EXP), format=log_format(), css_classes=["ctl-mass"], **slider)
         self.mass_entry = w.FloatInput(label="", value=state.mass, format="0.[00000]", css_classes=["ctl-mass-entry"], **entry)
         self.k = w.FloatSlider(label="K [N/m]", start=K_EXP[0], end=K_EXP[1], step=0.01,
-                               value=_exp(state.stiffness, *K_EXP), format=LOG_FORMAT, css_classes=["ctl-k"], **slider)
+                               value=_exp(state.stiffness, *K_EXP), format=log_format(), css_classes=["ctl-k"], **slider)
         self.k_entry = w.FloatInput(label="", value=state.stiffness, css_classes=["ctl-k-entry"], **entry)
         self.c = w.FloatSlider(label="C [N·s/m] (0 via the box)", start=C_EXP[0], end=C_EXP[1], step=0.01,
-                               value=_exp(state.damping, *C_EXP), format=LOG_FORMAT, css_classes=["ctl-c"], **slider)
+                               value=_exp(state.damping, *C_EXP), format=log_format(), css_classes=["ctl-c"], **slider)
         self.c_entry = w.FloatInput(label="", value=state.damping, css_classes=["ctl-c-entry"], **entry)
         self.eta = w.FloatSlider(label="loss factor η", start=ETA_RANGE[0], end=ETA_RANGE[1], step=0.01,
                                  value=min(state.loss_factor, ETA_RANGE[1]), css_classes=["ctl-eta"], **slider)
         self.eta_entry = w.FloatInput(label="", value=state.loss_factor, css_classes=["ctl-eta-entry"], **entry)
         lo, hi = state.freq_range
         self.freq = w.RangeSlider(label="frequency range [Hz]", start=F_EXP[0], end=F_EXP[1], step=0.01,
-                                  value=(_exp(lo, *F_EXP), _exp(hi, *F_EXP)), format=LOG_FORMAT,
+                                  value=(_exp(lo, *F_EXP), _exp(hi, *F_EXP)), format=log_format(),
                                   css_classes=["ctl-freq"], **slider)
         self.fmin_entry = w.FloatInput(label="f min [Hz]", value=lo, css_classes=["ctl-fmin-entry"], width=120, margin=(0, 8))
         self.fmax_entry = w.FloatInput(label="f max [Hz]", value=hi, css_classes=["ctl-fmax-entry"], width=120, margin=(0, 8))
@@ -97,6 +102,8 @@ class ControlsView:
             editors={"stage": None, "M [kg]": {"type": "number", "step": "any"}, "K [N/m]": {"type": "number", "step": "any"},
                      "C [N·s/m]": {"type": "number", "step": "any"}, "eta": {"type": "number", "step": "any"}},
             formatters={c: {"type": "plaintext"} for c in ("M [kg]", "K [N/m]", "C [N·s/m]", "eta")},
+            titles={"M [kg]": "M kg", "K [N/m]": "K N/m", "C [N·s/m]": "C N·s/m", "eta": "η"},
+            widths={"stage": 52}, configuration={"columnDefaults": {"headerSort": False}},
             layout="fit_columns", max_height=330, visible=state.mode == "per stage", margin=(0, 8),
         )
         self.compare = w.RadioButtonGroup(options=["off", "n values", "pinned"], value=state.compare,
