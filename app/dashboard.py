@@ -31,6 +31,7 @@ from app.views.messages import MessagesView
 from app.views.peaks import PeaksView
 from app.views.status import StatusView
 from app.views.surface import SurfaceView
+from app.views.floor_to_tip import add_tabs  # issue 4: floor-to-tip tabs
 
 log = logging.getLogger("stm_vis.app")
 
@@ -212,7 +213,7 @@ class Dashboard:
         tmpl = pn.template.FastListTemplate(
             title=TITLE,
             sidebar=self.sidebar(),
-            main=self.main(),
+            main=add_tabs(self, self.main()),
             sidebar_width=380,
             accent="#1f3b73",
             theme_toggle=False,

@@ -1,0 +1,323 @@
+"""Design search: the lightest uniform stack meeting a requirement (issue 4 §3, vis_core.design_search).
+
+Inputs: the rubber (paper's viton, hysteretic viton, the current design's, the measured one, or
+custom K/C/η), limits (stages, total mass, plate mass range, head mass) and the requirement
+(attenuation at and above a frequency, or gap noise under a floor class with a given head).
+The trade-off plot shows every design tried as total mass against isolation frequency, pass /
+fail coloured, with the lightest passing design marked; one click loads it into the DesignState.
+
+Threading: the search runs in a worker thread (a module-wide ThreadPoolExecutor; numpy releases
+the GIL), so the server's event loop stays free for every session. Progress and the result come
+back to the session with ``Document.add_next_tick_callback`` — the one Document method that is
+safe to call from another thread (Bokeh docs, "Updating from threads"). Without a server
+document (tests, notebooks) the search runs synchronously.
+"""
+
+from __future__ import annotations
+
+import html
+import logging
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+
+import numpy as np
+import panel as pn
+from bokeh.models import ColumnDataSource, HoverTool, Label
+from bokeh.plotting import figure
+
+import vis_core as vc
+from app.budget_state import CRITERIA, RUBBER_CHOICES, SearchInputs
+from app.safety import safe
+from app.state import DesignValueError
+from app.views.budget import CSS, fmt_hz
+from app.views.messages import as_plain_markdown
+
+log = logging.getLogger("stm_vis.app")
+
+#: Searches of all sessions share these workers (each search is numpy-bound and short).
+EXECUTOR = ThreadPoolExecutor(max_workers=2, thread_name_prefix="stm-vis-search")
+PASS_COLOR, FAIL_COLOR, INFEASIBLE_COLOR, BEST_COLOR = "#1a7f37", "#cf222e", "#bbbbbb", "#f2a900"
+
+
+def points_for(result: vc.DesignSearchResult) -> dict:
+    """Columns of the trade-off plot, one row per design tried."""
+    status = np.where(result.passes, "passes", np.where(result.feasible, "fails", "too heavy"))
+    color = np.where(result.passes, PASS_COLOR, np.where(result.feasible, FAIL_COLOR, INFEASIBLE_COLOR))
+    return dict(
+        iso=np.asarray(result.isolation_frequency_hz, dtype=float),
+        mass=np.asarray(result.total_mass_kg, dtype=float),
+        n=np.asarray(result.n_stages, dtype=int),
+        plate=np.asarray(result.plate_mass_kg, dtype=float),
+        margin=np.asarray(result.margin_db, dtype=float),
+        status=status.tolist(),
+        color=color.tolist(),
+    )
+
+
+class SearchView:
+    def __init__(self, design, measured=lambda: None, inputs: SearchInputs | None = None):
+        self.design = design
+        self.inputs = inputs or SearchInputs()
+        self.measured = measured
+        s = self.inputs
+        w = pn.widgets
+        box = dict(sizing_mode="stretch_width", margin=(2, 8))
+        half = dict(width=145, margin=(2, 4, 2, 8))
+        self.widgets = {
+            "rubber": w.Select(label="rubber", options=list(RUBBER_CHOICES), value=s.rubber, css_classes=["ctl-search-rubber"], **box),
+            "stiffness": w.FloatInput(label="K [N/m]", value=s.stiffness, css_classes=["ctl-search-k"], **half),
+            "damping": w.FloatInput(label="C [N·s/m]", value=s.damping, css_classes=["ctl-search-c"], **half),
+            "loss_factor": w.FloatInput(label="η", value=s.loss_factor, css_classes=["ctl-search-eta"], **half),
+            "max_stages": w.IntInput(label="max stages", value=s.max_stages, css_classes=["ctl-search-max-stages"], **half),
+            "max_total_mass_kg": w.FloatInput(label="max total mass [kg]", value=s.max_total_mass_kg,
+                                              css_classes=["ctl-search-max-mass"], **half),
+            "head_mass_kg": w.FloatInput(label="head mass [kg]", value=s.head_mass_kg, css_classes=["ctl-search-head-mass"], **half),
+            "plate_min_kg": w.FloatInput(label="plate min [kg]", value=s.plate_min_kg, css_classes=["ctl-search-plate-min"], **half),
+            "plate_max_kg": w.FloatInput(label="plate max [kg]", value=s.plate_max_kg, css_classes=["ctl-search-plate-max"], **half),
+            "n_plate_masses": w.IntInput(label="plate masses tried", value=s.n_plate_masses, css_classes=["ctl-search-n-masses"], **half),
+            "requirement": w.RadioButtonGroup(options={"attenuation at f": "attenuation", "gap noise on a floor": "gap noise"},
+                                              value=s.requirement, css_classes=["ctl-search-requirement"], color="primary",
+                                              variant="outline", **box),
+            "attenuation_db": w.FloatInput(label="attenuation ≥ [dB]", value=s.attenuation_db, css_classes=["ctl-search-att-db"], **half),
+            "attenuation_hz": w.FloatInput(label="at and above [Hz]", value=s.attenuation_hz, css_classes=["ctl-search-att-hz"], **half),
+            "criterion": w.Select(label="floor class", options=list(CRITERIA), value=s.criterion, css_classes=["ctl-search-floor"], **half),
+            "target_pm": w.FloatInput(label="gap target [pm]", value=s.target_pm, css_classes=["ctl-search-target"], **half),
+            "head_f0_hz": w.FloatInput(label="head f0 [Hz]", value=s.head_f0_hz, css_classes=["ctl-search-head-f0"], **half),
+            "head_q": w.FloatInput(label="head Q", value=s.head_q, css_classes=["ctl-search-head-q"], **half),
+        }
+        self._syncing = False
+        for name, widget in self.widgets.items():
+            widget.param.watch(safe(s, partial(self._on_widget, name), "the search inputs"), "value")
+        self.run_button = w.Button(label="Run search", color="primary", css_classes=["btn-run-search"], **box)
+        self.load_best = w.Button(label="Load the lightest passing design", color="success", disabled=True,
+                                  css_classes=["btn-load-best"], **box)
+        self.progress = pn.indicators.Progress(value=0, max=100, visible=False, css_classes=["search-progress"],
+                                               sizing_mode="stretch_width", margin=(4, 8), bar_color="primary")
+        self.message = pn.pane.Alert("", alert_type="danger", visible=False, css_classes=["msg-search"], **box)
+        self.summary = pn.pane.HTML("", css_classes=["search-summary"], stylesheets=[CSS], sizing_mode="stretch_width", margin=(4, 8))
+        self.run_button.on_click(safe(s, lambda e: self.run(), "starting the search"))
+        self.load_best.on_click(safe(s, lambda e: self.load_best_design(), "loading the best design"))
+        s.param.watch(lambda *e: self._show_message(s.error), ["error", "error_count"])
+        self._build_figure()
+        self.result: vc.DesignSearchResult | None = None
+        self.state = "idle"  # idle | running | done | failed
+        self.runs = 0
+        self.seconds = 0.0
+        self._doc = None
+        self.notify = None  # called when the search starts, finishes or fails (status element)
+        self._lock = threading.Lock()
+        self._render_visibility()
+        self._render_summary()
+
+    def _build_figure(self) -> None:
+        self.src = ColumnDataSource(points_for_empty(), name="search-points-src")
+        self.best_src = ColumnDataSource(dict(iso=[], mass=[]), name="search-best-src")
+        self.fig = figure(name="search-fig", height=420, x_axis_type="log", y_axis_type="log", sizing_mode="stretch_width",
+                          tools="pan,wheel_zoom,box_zoom,reset,save,tap", x_axis_label="isolation frequency [Hz]",
+                          y_axis_label="total mass (plates + head) [kg]", min_border_left=70)
+        self.fig.title.text = "Trade-off: every design tried (n stages × plate mass)"
+        pts = self.fig.scatter("iso", "mass", source=self.src, color="color", size=6, alpha=0.75, legend_field="status")
+        self.fig.scatter("iso", "mass", source=self.best_src, marker="star", size=22, color=BEST_COLOR, line_color="#5c4400",
+                         line_width=1.5, legend_label="lightest passing")
+        self.best_label = Label(x=1, y=1, text="", text_font_size="10pt", text_color="#5c4400", x_offset=12, y_offset=-4,
+                                background_fill_color="white", background_fill_alpha=0.8, visible=False)
+        self.fig.add_layout(self.best_label)
+        self.fig.add_tools(HoverTool(renderers=[pts], tooltips=[("design", "n = @n, plate @plate{0.000} kg"),
+                                                                 ("total mass", "@mass{0.000} kg"), ("isolation", "@iso{0,0.0} Hz"),
+                                                                 ("margin", "@margin{+0.0} dB"), ("", "@status")]))
+        self.fig.legend.location = "top_right"
+        self.fig.legend.label_text_font_size = "9pt"
+        self.fig.toolbar.logo = None
+        self.plot_pane = pn.pane.Bokeh(self.fig, sizing_mode="stretch_width", css_classes=["plot-search"])
+
+    # -- inputs ------------------------------------------------------------------------------
+    def _on_widget(self, name, event) -> None:
+        if self._syncing:
+            return
+        if not self.inputs.submit(**{name: event.new}):
+            self.sync()
+        self._render_visibility()
+
+    def sync(self) -> None:
+        self._syncing = True
+        try:
+            for name, widget in self.widgets.items():
+                v = getattr(self.inputs, name)
+                if widget.value != v:
+                    widget.value = v
+        finally:
+            self._syncing = False
+
+    def _render_visibility(self) -> None:
+        s = self.inputs
+        custom = s.rubber == "custom"
+        for n in ("stiffness", "damping", "loss_factor"):
+            self.widgets[n].disabled = not custom
+        att = s.requirement == "attenuation"
+        for n in ("attenuation_db", "attenuation_hz"):
+            self.widgets[n].visible = att
+        for n in ("criterion", "target_pm", "head_f0_hz", "head_q"):
+            self.widgets[n].visible = not att
+
+    def _show_message(self, text: str) -> None:
+        self.message.object = as_plain_markdown(text) if text else ""
+        self.message.visible = bool(text)
+
+    # -- running -----------------------------------------------------------------------------
+    def _job(self):
+        """(rubber, requirement, limits) from the current inputs; DesignValueError if not possible."""
+        s = self.inputs
+        try:
+            rubber = s.rubber_properties(self.design.stack, self.measured())
+            return rubber, s.requirement_object(), s.limits()
+        except vc.StackValueError as exc:
+            raise DesignValueError(exc.parameter, exc.value, exc.valid) from None
+
+    def run(self) -> bool:
+        """Start a search (in a worker thread when served). False if refused or one is running."""
+        with self._lock:
+            if self.state == "running":
+                self.inputs.refuse("A search is already running; wait for it to finish.")
+                return False
+            try:
+                job = self._job()
+            except DesignValueError as exc:
+                self.inputs.refuse(str(exc))
+                return False
+            self.state = "running"
+        self.inputs.error = ""
+        self.progress.param.update(value=0, visible=True)
+        self.run_button.disabled = True
+        self._render_summary()
+        doc = self._doc
+        if doc is None:
+            try:
+                result = self._search(job, lambda done, total: self._progress(done, total))
+            except Exception as exc:  # noqa: BLE001
+                self._failed(exc)
+                return False
+            self._finished(result)
+            return True
+        EXECUTOR.submit(self._search_thread, job, doc)
+        return True
+
+    def _search(self, job, progress):
+        rubber, req, limits = job
+        t0 = time.perf_counter()
+        result = vc.design_search(rubber, req, limits, progress=progress)
+        self.seconds = time.perf_counter() - t0
+        return result
+
+    def _search_thread(self, job, doc) -> None:
+        """Runs in a worker: only add_next_tick_callback touches the document."""
+        last = [0.0]
+
+        def progress(done, total):
+            now = time.perf_counter()
+            if now - last[0] > 0.1 or done == total:  # at most ~10 progress messages a second
+                last[0] = now
+                doc.add_next_tick_callback(partial(self._progress, done, total))
+
+        try:
+            result = self._search(job, progress)
+        except Exception as exc:  # noqa: BLE001 - reported in the page
+            log.exception("design search failed")
+            doc.add_next_tick_callback(partial(self._failed, exc))
+            return
+        doc.add_next_tick_callback(partial(self._finished, result))
+
+    def _progress(self, done: int, total: int) -> None:
+        self.progress.value = int(round(100 * done / max(total, 1)))
+
+    def _failed(self, exc) -> None:
+        self.state = "failed"
+        self.run_button.disabled = False
+        self.progress.visible = False
+        self.inputs.refuse(f"The search failed ({type(exc).__name__}: {exc}).")
+        self._render_summary()
+
+    def _finished(self, result: vc.DesignSearchResult) -> None:
+        self.result = result
+        self.runs += 1
+        self.state = "done"
+        self.src.data = points_for(result)
+        if result.best_index is not None:
+            i = result.best_index
+            iso, mass = float(result.isolation_frequency_hz[i]), float(result.total_mass_kg[i])
+            self.best_src.data = dict(iso=[iso], mass=[mass])
+            self.best_label.update(x=iso, y=mass, visible=True,
+                                   text=f"n = {int(result.n_stages[i])}, {result.plate_mass_kg[i] * 1e3:.3g} g plates, {mass:.3g} kg")
+        else:
+            self.best_src.data = dict(iso=[], mass=[])
+            self.best_label.visible = False
+        self.load_best.disabled = result.best_index is None
+        self.run_button.disabled = False
+        self.progress.param.update(value=100, visible=False)
+        self._render_summary()
+
+    def load_best_design(self) -> bool:
+        """Load the lightest passing design into the DesignState (one click)."""
+        r = self.result
+        if r is None or r.best_index is None:
+            self.inputs.refuse("No passing design to load: run a search that finds one first.")
+            return False
+        st = r.stack(r.best_index)
+        rub = r.rubber
+        changes = dict(n=st.n, stiffness=rub.stiffness, damping=rub.damping, loss_factor=rub.loss_factor,
+                       mass=float(r.plate_mass_kg[r.best_index]))
+        if st.is_uniform:
+            changes.update(mode="uniform", masses=[], stiffnesses=[], dampings=[], loss_factors=[])
+        else:  # the head's mass sits on the top plate
+            changes.update(mode="per stage", masses=st.masses.tolist(), stiffnesses=st.stiffnesses.tolist(),
+                           dampings=st.dampings.tolist(), loss_factors=st.loss_factors.tolist())
+        return self.design.submit(**changes)
+
+    # -- rendering ---------------------------------------------------------------------------
+    def _render_summary(self) -> None:
+        r = self.result
+        attrs = f"data-state='{self.state}' data-runs='{self.runs}'"
+        if self.state == "running":
+            body = "<div class='note'>Searching… (the page stays usable)</div>"
+        elif r is None:
+            body = "<div class='note'>Set the inputs and press <b>Run search</b>.</div>"
+        else:
+            n_pass = int(r.passes.sum())
+            head = (f"<div><b>{html.escape(r.requirement)}</b>; rubber K = {r.rubber.stiffness:.4g} N/m, "
+                    f"C = {r.rubber.damping:.3g} N·s/m, η = {r.rubber.loss_factor:.3g}. {len(r)} designs in "
+                    f"{self.seconds:.2f} s; {n_pass} pass.</div>")
+            if r.best_index is None:
+                body = head + "<div class='fail'>No design within the limits meets the requirement.</div>"
+            else:
+                i = r.best_index
+                attrs += (f" data-best-n='{int(r.n_stages[i])}' data-best-plate-kg='{r.plate_mass_kg[i]:.8g}'"
+                          f" data-best-total-kg='{r.total_mass_kg[i]:.8g}'")
+                body = head + (
+                    f"<div class='pass'>Lightest passing: n = {int(r.n_stages[i])} stages of "
+                    f"{r.plate_mass_kg[i] * 1e3:.4g} g plates, total {r.total_mass_kg[i]:.4g} kg; "
+                    f"margin {r.margin_db[i]:+.1f} dB; isolation from {fmt_hz(float(r.isolation_frequency_hz[i]))} "
+                    f"(at {r.isolation_db:g} dB); main peak {fmt_hz(float(r.resonance_hz[i]))}.</div>")
+        self.summary.object = f"<div class='ftt' {attrs}>{body}</div>"
+        if self.notify is not None:
+            self.notify()
+
+    def panel(self) -> pn.Row:
+        label = lambda t: pn.pane.HTML(f"<div style='font-weight:600;color:#1f3b73;margin-top:4px'>{t}</div>",  # noqa: E731
+                                       margin=(4, 8, 0, 8))
+        wd = self.widgets
+        left = pn.Column(
+            label("Rubber"), wd["rubber"], pn.Row(wd["stiffness"], wd["damping"]), wd["loss_factor"],
+            label("Limits"), pn.Row(wd["max_stages"], wd["max_total_mass_kg"]), pn.Row(wd["plate_min_kg"], wd["plate_max_kg"]),
+            pn.Row(wd["n_plate_masses"], wd["head_mass_kg"]),
+            label("Requirement"), wd["requirement"], pn.Row(wd["attenuation_db"], wd["attenuation_hz"]),
+            pn.Row(wd["criterion"], wd["target_pm"]), pn.Row(wd["head_f0_hz"], wd["head_q"]),
+            self.run_button, self.progress, self.message,
+            width=320,
+        )
+        right = pn.Column(self.summary, self.load_best, self.plot_pane, sizing_mode="stretch_width")
+        return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["tab-search"])
+
+
+def points_for_empty() -> dict:
+    return dict(iso=[], mass=[], n=[], plate=[], margin=[], status=[], color=[])
