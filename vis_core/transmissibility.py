@@ -194,6 +194,9 @@ class FrequencyResponse:
     phase_deg : ndarray, shape (s, m)
         Phase of X_r/Y0 [deg], unwrapped along frequency (for sorted ``freq_hz``
         dense enough that the phase moves < 180° between neighbours).
+
+    An undamped stack (every C_i = η_i = 0) evaluated exactly at one of its natural
+    frequencies has an unbounded response: +inf dB (and complex inf), NaN phase.
     """
 
     freq_hz: np.ndarray
@@ -234,11 +237,22 @@ def frequency_response(stack: Stack, freq_hz, stages=None) -> FrequencyResponse:
         idx = np.array([stage_index(stack, s) for s in seq])
     _v.check_grid_size("stages × freq_hz", idx.size * f.size)
     omega = TWO_PI * f
-    ratios = stage_ratios(stack.masses, stack.element_dynamic_stiffness(omega), omega * omega)
-    with np.errstate(under="ignore"):
+    # an undamped stack driven exactly at a natural frequency divides by zero: its
+    # response is unbounded there, reported as +inf dB with an undefined (NaN) phase
+    with np.errstate(divide="ignore", invalid="ignore", under="ignore"):
+        ratios = stage_ratios(stack.masses, stack.element_dynamic_stiffness(omega), omega * omega)
         cum = np.cumprod(ratios, axis=0)[idx]
-    log_mag = np.cumsum(np.log10(np.abs(ratios)), axis=0)[idx]
-    phase = np.unwrap(np.cumsum(np.angle(ratios), axis=0)[idx], axis=-1)
+        log_mag = np.cumsum(np.log10(np.abs(ratios)), axis=0)[idx]
+    angles = np.cumsum(np.angle(ratios), axis=0)[idx]
+    unbounded = ~np.all(np.isfinite(ratios), axis=0)
+    if np.any(unbounded):
+        ok = ~unbounded
+        cum[:, unbounded] = np.inf
+        log_mag[:, unbounded] = np.inf
+        phase = np.full_like(angles, np.nan)
+        phase[:, ok] = np.unwrap(angles[:, ok], axis=-1)
+    else:
+        phase = np.unwrap(angles, axis=-1)
     return FrequencyResponse(
         freq_hz=f,
         stages=idx,

@@ -140,3 +140,17 @@ def test_mass_scaling_of_figure_3():
     fa = vc.isolation_frequency(vc.Stack.uniform(6, 0.03, 8.1e4, 5.0))
     fb = vc.isolation_frequency(vc.Stack.uniform(6, 0.3, 8.1e4, 5.0 * np.sqrt(10)))
     assert fa / fb == pytest.approx(np.sqrt(10), rel=1e-9)
+
+
+def test_undamped_stack_at_its_natural_frequency_is_unbounded_not_nan():
+    # K = (2π·1 Hz)² and M = 1 kg make K − Mω² exactly 0.0 in float64 at f = 1 Hz
+    # (a float-rounded fn would give a huge but finite value, which is also right)
+    fn, m = 1.0, 1.0
+    k = (2 * np.pi * fn) ** 2
+    stack = vc.Stack.uniform(1, m, k)
+    f = np.array([fn / 2, fn, 2 * fn])
+    resp = vc.frequency_response(stack, f)
+    assert resp.magnitude_db[0, 1] == np.inf and np.isnan(resp.phase_deg[0, 1])
+    # the neighbours are unaffected: 1/(1 − r²) for r = 1/2 and 2
+    np.testing.assert_allclose(resp.magnitude_db[0, [0, 2]], 20 * np.log10(np.abs(1 / (1 - np.array([0.25, 4.0])))), atol=1e-12)
+    assert np.all(np.isfinite(resp.phase_deg[0, [0, 2]]))
