@@ -11,6 +11,7 @@ import asyncio
 import base64
 import json
 import os
+import re
 import tomllib
 from importlib.metadata import version
 
@@ -157,3 +158,51 @@ def test_oversized_upload_closes_only_that_socket(dashboard):
     run(scenario(), timeout=120)
     wait_http_ok(f"{dashboard.base_url}/liveness", 10)
     assert dashboard.alive()
+
+
+# --------------------------------------------------------------------------- access control
+
+
+def test_basic_auth_keeps_pages_and_websockets_behind_the_login(probe_app, tmp_path):
+    """serve.sh with STM_VIS_BASIC_AUTH + STM_VIS_COOKIE_SECRET: no page and no session
+    without logging in; after the login form, the page and its websocket work."""
+    import urllib.parse
+
+    from tornado.httpclient import AsyncHTTPClient, HTTPRequest
+
+    users = tmp_path / "users.json"
+    users.write_text(json.dumps({"alice": "correct horse"}))
+    users.chmod(0o600)
+    env = {"STM_VIS_BASIC_AUTH": str(users), "STM_VIS_COOKIE_SECRET": "t" * 43,
+           "STM_VIS_LOG_LEVEL": "warning"}
+
+    async def scenario(server):
+        client = AsyncHTTPClient()
+        page = await client.fetch(server.page_url, follow_redirects=False, raise_error=False)
+        assert page.code == 302 and "login" in page.headers["Location"]
+        with pytest.raises(LoadError):
+            await Session(server.page_url).open()  # the login page carries no session token
+
+        async def login(password):
+            body = urllib.parse.urlencode({"username": "alice", "password": password})
+            return await client.fetch(HTTPRequest(f"{server.base_url}/login", method="POST",
+                                                  body=body, follow_redirects=False),
+                                      raise_error=False)
+
+        wrong = await login("wrong")
+        assert not any(c.startswith("user=") for c in wrong.headers.get_list("Set-Cookie"))
+        right = await login("correct horse")
+        cookies = "; ".join(c.split(";", 1)[0] for c in right.headers.get_list("Set-Cookie"))
+        assert "user=" in cookies
+        session = Session(server.page_url, cookies=cookies)
+        token = re.search(r'"token"\s*:\s*"([^"]+)"', await session.fetch_page()).group(1)
+        ws_url = server.page_url.replace("http://", "ws://") + "/ws"
+        with pytest.raises((HTTPClientError, LoadError)):  # a valid token without the cookie
+            await Session(server.page_url).connect(ws_url, token)
+        await session.open()
+        slider = session.find("Slider", css_class="probe-slider")
+        await session.change(slider["id"], {"value": 5.0, "value_throttled": 5.0}, timeout=20)
+        await session.close()
+
+    with serve(probe_app, env=env, log_dir=tmp_path) as server:
+        run(scenario(server))
