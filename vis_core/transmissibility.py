@@ -152,8 +152,10 @@ def top_stage_db_grid(stack: Stack, stiffness_rows: np.ndarray | None, freq_hz: 
     if np.any(bad):
         bi, bj = np.nonzero(bad)
         z = k_complex[bi] + jwc[bj]
-        ratios = stage_ratios(stack.masses, np.broadcast_to(z, (stack.n, z.size)), omega2[bj])
-        out[bi, bj] = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = stage_ratios(stack.masses, np.broadcast_to(z, (stack.n, z.size)), omega2[bj])
+            vals = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
+        out[bi, bj] = np.where(np.isnan(vals), np.inf, vals)  # NaN only at an exact undamped resonance
     return out
 
 
@@ -172,8 +174,10 @@ def _top_db_general(stack: Stack, stiffness_rows, omega: np.ndarray, out: np.nda
         else:
             k = np.broadcast_to(stiffness_rows[None, r0:r1, None], (stack.n, r1 - r0, 1))
         z = k * (1.0 + 1j * eta) + jwc
-        ratios = stage_ratios(stack.masses, z, omega2[None, :])
-        out[r0:r1] = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = stage_ratios(stack.masses, z, omega2[None, :])
+            vals = 20.0 * np.log10(np.abs(ratios)).sum(axis=0)
+        out[r0:r1] = np.where(np.isnan(vals), np.inf, vals)  # NaN only at an exact undamped resonance
     return out
 
 
