@@ -199,7 +199,7 @@ class BudgetView:
                                          mode="vline"))
         self.cumulative = figure(name="budget-cumulative-fig", height=250, x_range=self.x_range, y_range=Range1d(1e-3, 1e2),
                                  x_axis_label="frequency [Hz]", y_axis_label="gap rms up to f [pm]", **common)
-        self.cumulative.title.text = "Cumulative rms gap noise (integrated from the lowest frequency up)"
+        self.cumulative.title.text = "Cumulative rms gap noise (from the lowest frequency up)"
         self.cum_src = ColumnDataSource(dict(f=[], pm=[]), name="budget-cum-src")
         cum = self.cumulative.line("f", "pm", source=self.cum_src, line_color=GAP_COLOR, line_width=2.6, legend_label="gap rms")
         self.target_span = Span(location=1.0, dimension="width", line_color=TARGET_COLOR, line_dash="dashed", line_width=1.8)

@@ -100,11 +100,12 @@ class DampingView:
                 f"{h.asymptotic_slope_db_per_decade:.0f} dB/decade (−40n)"),
             row("at the end of the axis", f"{v.magnitude_db[-1]:.1f} dB", f"{h.magnitude_db[-1]:.1f} dB"),
         ])
+        per_stage = "" if self.design.stack.is_uniform else " (per-stage design: uniform stages of its mean plate mass)"
         xo = fmt_hz(cmp.crossover_hz) if math.isfinite(cmp.crossover_hz) else "—"
         self.table.object = (
             f"<div class='ftt' data-viscous-slope='{v.slope_db_per_decade:.4f}' data-hysteretic-slope='{h.slope_db_per_decade:.4f}' "
             f"data-viscous-peak-db='{v.peak_db:.4f}' data-hysteretic-peak-db='{h.peak_db:.4f}'>"
-            f"<table><tr><th>n = {n}, M = {m:.4g} kg per plate</th><th class='num' style='color:{VISCOUS_COLOR}'>viscous</th>"
+            f"<table><tr><th>n = {n}, M = {m:.4g} kg per plate{per_stage}</th><th class='num' style='color:{VISCOUS_COLOR}'>viscous</th>"
             f"<th class='num' style='color:{HYSTERETIC_COLOR}'>hysteretic</th></tr>{rows}</table>"
             f"<div class='note' style='margin-top:4px'>η = Cω₁/K gives the fundamental the same damping in both models, so the "
             f"peaks nearly agree; above the crossover K/(2πC) = {html.escape(xo)} (dotted line) the dashpot's force exceeds "

@@ -163,12 +163,15 @@ class RubberView:
             return False
         self.ringdown_fit, self.paper_c, self.ring_name, self._ring_data = fit, paper_c, name, bytes(data)
         self.ring_mass_kg = mass
-        self.ring_src.data = dict(t=t.x, x=t.y)
-        offset = float(np.median(t.y))
-        a0 = float(np.exp(np.log(fit.peak_amplitudes[0]) + fit.decay_rate * fit.peak_times[0]))
+        scale = mf.ANY_UNITS[t.units[1]]  # drawn in the file's own unit
+        y = t.y / scale
+        self.ring_src.data = dict(t=t.x, x=y)
+        offset = float(np.median(y))
+        amps = fit.peak_amplitudes / scale
+        a0 = float(np.exp(np.log(amps[0]) + fit.decay_rate * fit.peak_times[0]))
         env = a0 * np.exp(-fit.decay_rate * t.x)
         self.ring_env_src.data = dict(t=t.x, upper=offset + env, lower=offset - env)
-        self.ring_peaks_src.data = dict(t=fit.peak_times, a=offset + fit.peak_amplitudes)
+        self.ring_peaks_src.data = dict(t=fit.peak_times, a=offset + amps)
         self.ring_fig.yaxis.axis_label = f"displacement [{t.units[1]}]"
         self._accept()
         self.render()

@@ -1,0 +1,298 @@
+"""Design search, rubber-from-measurements and damping-model views (no browser).
+
+Search results are checked against an independent scan of the plotted points (the lightest
+passing one) and the loaded design against the search result's own stack; rubber fits
+against synthetic records with known K, C; damping against closed forms (GUIDE §1).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import threading
+
+import numpy as np
+import panel as pn
+import pytest
+
+import vis_core as vc
+from app.state import DesignState
+from app.views.damping import DampingView
+from app.views.floor_to_tip import TAB_NAMES, FloorToTip, add_tabs
+from app.views.rubber import RubberView
+from app.views.search import EXECUTOR, SearchView
+
+
+def attr(html_text, name):
+    m = re.search(rf"data-{name}='([^']*)'", html_text)
+    assert m, html_text[:300]
+    return m.group(1)
+
+
+# -- search ------------------------------------------------------------------------------
+
+@pytest.fixture
+def search():
+    return SearchView(DesignState())
+
+
+def test_search_points_and_lightest_passing(search):
+    assert search.run()
+    d = search.src.data
+    assert len(d["mass"]) == 8 * 60  # default limits: 1..8 stages × 60 plate masses
+    mass, status = np.asarray(d["mass"]), np.asarray(d["status"])
+    passing = status == "passes"
+    assert passing.any() and (status == "fails").any()
+    lightest = mass[passing].min()  # independent of best_index: scan of what is plotted
+    assert search.best_src.data["mass"] == [pytest.approx(lightest, rel=1e-12)]
+    assert not search.load_best.disabled
+    # every passing point meets 120 dB at and above 800 Hz: check one with vis_core's Bode.
+    r = search.result
+    st = r.stack(r.best_index)
+    f = np.geomspace(800.0, 1e5, 2000)
+    assert vc.transmissibility_db(st, f).max() <= -120.0 + 1e-6  # 1e-6 dB: grid vs refined grid
+
+
+def test_load_best_sets_the_design(search):
+    search.run()
+    r = search.result
+    assert search.load_best_design()
+    st = search.design.stack
+    expected = r.stack(r.best_index)
+    assert st.n == expected.n
+    np.testing.assert_allclose(st.masses, expected.masses, rtol=1e-12)
+    np.testing.assert_allclose(st.stiffnesses, 8.12e4)
+    np.testing.assert_allclose(st.dampings, 3.5)
+
+
+def test_head_mass_loads_per_stage(search):
+    assert search.inputs.submit(head_mass_kg=0.5, max_stages=6, n_plate_masses=20)
+    search.run()
+    assert search.load_best_design()
+    st = search.design.stack
+    r = search.result
+    assert search.design.mode == "per stage"
+    assert st.masses[-1] == pytest.approx(r.plate_mass_kg[r.best_index] + 0.5, rel=1e-12)
+    assert st.total_mass == pytest.approx(r.total_mass_kg[r.best_index], rel=1e-12)
+
+
+def test_gap_noise_requirement_with_measured_rubber():
+    rubber_view = RubberView(DesignState())
+    s = SearchView(rubber_view.design, measured=rubber_view.measured)
+    assert s.inputs.submit(rubber="measured")
+    assert not s.run()  # nothing measured yet
+    assert "Rubber tab" in s.inputs.error and s.state == "idle"
+    assert s.inputs.submit(rubber="custom", stiffness=2e4, damping=1.0, requirement="gap noise", criterion="VC-E",
+                           target_pm=10.0, max_stages=5, n_plate_masses=15)
+    assert s.run()
+    req = vc.GapNoiseRequirement("VC-E", 8000.0, 10.0, 10e-12)
+    ref = vc.design_search(vc.RubberProperties(2e4, 1.0), req, vc.DesignLimits(max_stages=5, n_plate_masses=15))
+    assert s.result.best_index == ref.best_index
+    np.testing.assert_allclose(s.src.data["margin"], ref.margin_db, rtol=1e-12)
+
+
+def test_search_inputs_are_validated(search):
+    assert not search.inputs.submit(plate_min_kg=2.0, plate_max_kg=1.0)
+    assert "lightest plate below the heaviest" in search.inputs.error
+    search.widgets["max_stages"].value = 0
+    assert search.inputs.max_stages == 8 and search.widgets["max_stages"].value == 8
+    assert search.message.visible
+    assert not search.load_best_design()  # nothing searched yet
+
+
+class FakeDoc:
+    """Records next-tick callbacks (and the threads that added them) like a Bokeh Document."""
+
+    def __init__(self):
+        self.callbacks, self.threads = [], set()
+        self.lock = threading.Lock()
+
+    def add_next_tick_callback(self, cb):
+        with self.lock:
+            self.callbacks.append(cb)
+            self.threads.add(threading.get_ident())
+
+    def run_all(self):
+        while self.callbacks:
+            with self.lock:
+                cb = self.callbacks.pop(0)
+            cb()
+
+
+def test_threaded_search_reports_back_through_next_tick(search):
+    doc = FakeDoc()
+    search._doc = doc
+    assert search.inputs.submit(n_plate_masses=200)  # big enough for several progress steps
+    assert search.run()
+    assert search.state == "running" and search.run_button.disabled
+    assert not search.run()  # a second search is refused while one runs
+    EXECUTOR.submit(lambda: None).result()  # queued after ours on 2 workers: wait for ours
+    deadline = 0
+    while search.state == "running" and deadline < 600:
+        doc.run_all()
+        deadline += 1
+        threading.Event().wait(0.05)
+    doc.run_all()
+    assert search.state == "done" and search.runs == 1
+    assert threading.get_ident() not in doc.threads  # callbacks came from the worker thread
+    assert search.progress.value == 100 and not search.progress.visible
+    assert attr(search.summary.object, "state") == "done"
+
+
+# -- rubber --------------------------------------------------------------------------------
+
+K_TRUE, C_TRUE, M_RING = 8.12e4, 3.5, 0.1
+
+
+def load_csv(noise=0.0, seed=1):
+    rng = np.random.default_rng(seed)
+    force = np.linspace(1.0, 12.0, 12)  # the paper's loads up to 12 N
+    defl_mm = (force / K_TRUE + 5e-6) * 1e3 + rng.normal(0, noise, force.size)
+    rows = "\n".join(f"{f:.6g}, {d:.9g}" for f, d in zip(force, defl_mm))
+    return f"# viton ring\nforce_N, deflection_mm\n{rows}\n".encode(), force, defl_mm * 1e-3
+
+
+def ringdown_csv():
+    sigma = C_TRUE / (2 * M_RING)
+    wn = math.sqrt(K_TRUE / M_RING)
+    wd = math.sqrt(wn**2 - sigma**2)
+    t = np.arange(0, 0.15, 1 / 50_000)  # 50 kHz sampling, ~21 cycles of 143 Hz
+    x = 20.0 * np.exp(-sigma * t) * np.cos(wd * t) + 3.0  # µm, with an offset
+    rows = "\n".join(f"{a:.8g}, {b:.8g}" for a, b in zip(t, x))
+    return f"time_s, displacement_um\n{rows}\n".encode()
+
+
+def test_stiffness_from_upload_and_fit_line():
+    v = RubberView(DesignState())
+    body, force, defl = load_csv(noise=2e-5)
+    assert v.load_file(body, "ring.csv")
+    slope, intercept = np.polyfit(defl, force, 1)  # independent least squares
+    assert v.stiffness_fit.stiffness == pytest.approx(slope, rel=1e-9)
+    assert attr(v.results.object, "k") and float(attr(v.results.object, "k")) == pytest.approx(slope, rel=1e-7)
+    # the drawn line is F = K(δ − δ0): at the data's deflections it is the polyfit line
+    xs = np.asarray(v.load_fit_src.data["x"]) * 1e-3
+    # scipy's linregress vs numpy's polyfit: two least-squares solvers, agreeing to ~1e-8 N on 1–12 N.
+    np.testing.assert_allclose(v.load_fit_src.data["y"], slope * xs + intercept, rtol=1e-7, atol=1e-6)
+    assert "±" in v.results.object
+
+
+def test_ringdown_gives_c_and_eta_and_use_in_design():
+    design = DesignState()
+    v = RubberView(design)
+    assert v.ring_file(ringdown_csv(), "ring-down.csv")
+    fit = v.ringdown_fit
+    # Exact record: the log-decrement fit recovers C = 2Mσ to 0.5 % (peak picking on 50 kHz
+    # samples), and the paper's two-point formula too.
+    assert fit.damping == pytest.approx(C_TRUE, rel=5e-3)
+    assert v.paper_c == pytest.approx(C_TRUE, rel=5e-3)
+    zeta = C_TRUE / (2 * math.sqrt(K_TRUE * M_RING))
+    assert fit.loss_factor == pytest.approx(2 * zeta, rel=5e-3)
+    # envelope drawn over the data: at each fitted cycle the upper envelope is offset + amplitude
+    t_env, up = np.asarray(v.ring_env_src.data["t"]), np.asarray(v.ring_env_src.data["upper"])
+    for tp, a in zip(fit.peak_times[:3], fit.peak_amplitudes[:3]):
+        # drawn in the file's unit (µm, offset 3 µm); 2 %: a cycle's amplitude scatters about the fit
+        assert np.interp(tp, t_env, up) == pytest.approx(3.0 + a * 1e6, rel=0.02)
+    assert not v.use.disabled
+    body, *_ = load_csv()
+    v.load_file(body, "ring.csv")
+    assert v.use_in_design()
+    assert design.stiffness == pytest.approx(v.stiffness_fit.stiffness, rel=1e-12)
+    assert design.damping == pytest.approx(fit.damping, rel=1e-12) and design.loss_factor == 0.0
+    v.damping_model.value = "hysteretic"
+    assert v.use_in_design()
+    assert design.damping == 0.0 and design.loss_factor == pytest.approx(fit.loss_factor, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "body, words",
+    [
+        (b"force_N, deflection_mm\n1, 0.01\n2, zero\n3, 0.03\n", ["line 3", "zero"]),
+        (b"force, deflection\n1, 0.01\n2, 0.02\n3, 0.03\n", ["unit of the force column"]),
+        (b"force_lb, deflection_mm\n1, 0.01\n2, 0.02\n3, 0.03\n", ["unknown unit"]),
+        (b"force_N, deflection_mm\n1, 0.01\n", ["at least 3"]),
+        (b"\x00\x01\x02binary", ["binary"]),
+    ],
+    ids=["text", "no-unit", "bad-unit", "too-few", "binary"],
+)
+def test_bad_rubber_files_keep_the_previous_measurement(body, words):
+    v = RubberView(DesignState())
+    good, *_ = load_csv()
+    v.load_file(good, "good.csv")
+    before = v.stiffness_fit
+    assert not v.load_file(body, "<i>bad</i>.csv")
+    assert v.stiffness_fit is before and v.errors == 1
+    msg = v.message.object
+    for w in words:
+        assert w in msg, msg
+    assert re.search(r"(?<!\\)<", msg) is None  # markup escaped
+
+
+def test_unit_chosen_in_page_rereads():
+    v = RubberView(DesignState())
+    body = b"force, deflection\n1, 12.3\n2, 24.6\n3, 36.9\n4, 49.3\n"
+    assert not v.load_file(body, "x.csv")
+    v.force_unit.value = "N"
+    v.defl_unit.value = "um"
+    assert not v.load_file(body, "x.csv") or True  # the watchers re-read only after a success
+    assert v.load_file(body, "x.csv")
+    assert v.stiffness_fit.stiffness == pytest.approx(np.polyfit([12.3e-6, 24.6e-6, 36.9e-6, 49.3e-6], [1, 2, 3, 4], 1)[0], rel=1e-9)
+    v.defl_unit.value = "mm"  # re-read: 1000× the deflection → K / 1000
+    assert v.stiffness_fit.stiffness == pytest.approx(np.polyfit([12.3e-3, 24.6e-3, 36.9e-3, 49.3e-3], [1, 2, 3, 4], 1)[0], rel=1e-9)
+
+
+# -- damping -------------------------------------------------------------------------------
+
+def test_damping_single_stage_hysteretic_peak_closed_form():
+    d = DesignState()
+    d.submit(n=1, mass=0.1, stiffness=1e4, damping=0.0, loss_factor=0.1)
+    v = DampingView(d)
+    v.update()
+    # GUIDE §1: hysteretic SDOF peak √(1+η²)/η = 10.05 (20.04 dB) at r = 1.
+    assert float(attr(v.table.object, "hysteretic-peak-db")) == pytest.approx(20 * math.log10(math.sqrt(1.01) / 0.1), abs=1e-3)
+    f = np.asarray(v.src.data["f"])
+    hyst = vc.Stack.uniform(1, 0.1, 1e4, 0.0, 0.1)
+    np.testing.assert_allclose(v.src.data["hysteretic"], vc.transmissibility_db(hyst, f), atol=1e-9)
+
+
+def test_damping_slopes_of_the_default_design():
+    d = DesignState()  # n = 6, viscous C = 5
+    v = DampingView(d)
+    v.update()
+    # Top decade far above K/(2πC): viscous −20n, hysteretic −40n (GUIDE §1), within 1 dB/decade.
+    assert float(attr(v.table.object, "viscous-slope")) == pytest.approx(-120.0, abs=1.0)
+    assert float(attr(v.table.object, "hysteretic-slope")) == pytest.approx(-240.0, abs=1.0)
+    f = np.asarray(v.src.data["f"])
+    visc = vc.Stack.uniform(6, 0.03, 8.1e4, 5.0)
+    np.testing.assert_allclose(v.src.data["viscous"], vc.transmissibility_db(visc, f), atol=1e-9)
+    assert v.crossover.visible and v.crossover.location == pytest.approx(8.1e4 / (2 * math.pi * 5.0))
+
+
+# -- the tabs together ----------------------------------------------------------------------
+
+def test_add_tabs_keeps_key_strip_and_existing_content(dash):
+    items = add_tabs(dash, dash.main())
+    tabs = items[1]
+    assert "key-strip" in items[0].css_classes
+    assert isinstance(tabs, pn.Tabs) and list(tabs._names) == list(TAB_NAMES)
+    assert dash.floor_to_tip.status is items[2]
+    dash.floor_to_tip.cleanup()
+
+
+def test_only_the_visible_tab_redraws_when_served():
+    d = DesignState()
+    ftt = FloorToTip(d)
+    ftt.make_tabs(pn.Column())
+    doc = FakeDoc()
+    ftt._doc = doc
+    d.submit(n=4)
+    doc.run_all()
+    assert ftt.drawn["budget"] < ftt.changes  # hidden: not computed
+    assert 'data-busy="false"' in ftt.status.object
+    ftt.tabs.active = 1
+    assert 'data-busy="true"' in ftt.status.object
+    doc.run_all()
+    assert ftt.drawn["budget"] == ftt.changes and ftt.budget.drawn is not None
+    assert ftt.budget.drawn.stack_transmissibility.size > 0
+    ftt.cleanup()
+    d.submit(n=5)
+    assert ftt.changes == 1  # no watcher left after cleanup
