@@ -6,6 +6,7 @@ end of its fixture. Helpers and the probe app's source are in deploy_support.py.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import ssl
 import subprocess
@@ -44,53 +45,61 @@ def tls_cert(tmp_path_factory) -> tuple[Path, Path]:
     return cert, key
 
 
-@pytest.fixture
-def two_workers(probe_app, logs):
-    """Two probe-app `panel serve` workers for one public origin: (workers, https, http port)."""
+@contextlib.contextmanager
+def nginx_stack(probe_app: Path, tls_cert: tuple[Path, Path], workdir: Path):
+    """Two probe-app workers for one public origin and Debian's nginx (non-daemon child) in
+    front of them, rendered from deploy/nginx/stm-vis.conf: yields (Nginx, workers)."""
+    require(Path(NGINX).exists(), f"nginx is not installed at {NGINX} (apt-get install nginx)")
     https_port, http_port = free_port(), free_port()
     origins = f"127.0.0.1:{https_port},localhost:{https_port}"
     env = {"STM_VIS_USE_XHEADERS": "1", "STM_VIS_LOG_LEVEL": "info"}
     workers: list[Server] = []
+    process = None
     try:
         for _ in range(2):
-            workers.append(start_server(probe_app, origins=origins, env=env, log_dir=logs))
-        yield workers, https_port, http_port
-    finally:
-        for worker in workers:
-            worker.stop()
-
-
-@pytest.fixture
-def nginx(two_workers, tls_cert, tmp_path):
-    """Debian's nginx (non-daemon child process) in front of the two probe workers."""
-    require(Path(NGINX).exists(), f"nginx is not installed at {NGINX} (apt-get install nginx)")
-    workers, https_port, http_port = two_workers
-    prefix = tmp_path / "nginx"
-    (prefix / "tmp").mkdir(parents=True)
-    os.chmod(tmp_path, 0o755)  # workers run as an unprivileged user when nginx starts as root
-    os.chmod(prefix, 0o755)
-    site = prefix / "stm-vis.conf"
-    site.write_text(render_site_conf([w.port for w in workers], https_port, http_port, *tls_cert))
-    main = prefix / "nginx.conf"
-    main.write_text(nginx_main_conf(prefix, site))
-    base = [NGINX, "-p", str(prefix), "-e", str(prefix / "error.log"), "-c", str(main)]
-    check = subprocess.run([*base, "-t"],
-                           capture_output=True, text=True, timeout=30)
-    assert check.returncode == 0, f"nginx -t failed:\n{check.stderr}"
-    process = subprocess.Popen([*base, "-g", "daemon off;"],
-                               stdout=subprocess.DEVNULL, stderr=open(prefix / "stderr.log", "wb"))
-    proxy = Nginx(prefix, https_port, http_port, process)
-    try:
+            workers.append(start_server(probe_app, origins=origins, env=env, log_dir=workdir))
+        prefix = workdir / "nginx"
+        (prefix / "tmp").mkdir(parents=True)
+        os.chmod(workdir, 0o755)  # nginx's workers run unprivileged when it starts as root
+        os.chmod(prefix, 0o755)
+        site = prefix / "stm-vis.conf"
+        site.write_text(render_site_conf([w.port for w in workers], https_port, http_port, *tls_cert))
+        main = prefix / "nginx.conf"
+        main.write_text(nginx_main_conf(prefix, site))
+        base = [NGINX, "-p", str(prefix), "-e", str(prefix / "error.log"), "-c", str(main)]
+        check = subprocess.run([*base, "-t"], capture_output=True, text=True, timeout=30)
+        assert check.returncode == 0, f"nginx -t failed:\n{check.stderr}"
+        with open(prefix / "stderr.log", "wb") as stderr:
+            process = subprocess.Popen([*base, "-g", "daemon off;"], stdout=subprocess.DEVNULL,
+                                       stderr=stderr)
+        proxy = Nginx(prefix, https_port, http_port, process)
         context = ssl.create_default_context(cafile=str(tls_cert[0]))
         wait_http_ok(f"{proxy.url}/liveness", 30, process, context=context)
         yield proxy, workers
     finally:
-        process.terminate()
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(10)
+        if process is not None:
+            process.terminate()
+            try:
+                process.wait(10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait(10)
+        for worker in workers:
+            worker.stop()
+
+
+@pytest.fixture(scope="module")
+def nginx(probe_app, tls_cert, tmp_path_factory):
+    """nginx + two workers shared by a module's tests that leave them as they found them."""
+    with nginx_stack(probe_app, tls_cert, tmp_path_factory.mktemp("nginx")) as stack:
+        yield stack
+
+
+@pytest.fixture
+def fresh_nginx(probe_app, tls_cert, tmp_path):
+    """nginx + two workers of one test's own (it may kill them)."""
+    with nginx_stack(probe_app, tls_cert, tmp_path) as stack:
+        yield stack
 
 
 #: Settings of the shared dashboard server: closed sessions are discarded within ~2 s (so RSS

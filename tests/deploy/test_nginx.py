@@ -111,8 +111,8 @@ async def _clients_on_each_worker(proxy, workers, cert) -> dict[int, tuple[str, 
 
 
 @pytest.mark.slow
-def test_killing_one_worker_leaves_the_others_sessions_working(nginx, tls_cert):
-    proxy, workers = nginx
+def test_killing_one_worker_leaves_the_others_sessions_working(fresh_nginx, tls_cert):
+    proxy, workers = fresh_nginx
     cert = str(tls_cert[0])
 
     async def scenario():
