@@ -3,7 +3,7 @@
 Update order after an accepted change (``state.revision`` advances):
 
 1. at once, in one message (``hold``): widgets mirror the state, Bode view, key numbers;
-2. on the next server tick, in one message: 3D surface and map (with the ridge);
+2. SURFACE_DELAY_MS later, in one message: 3D surface and map (with the ridge);
 3. on the tick after that: the peak trend.
 
 Each step runs after the previous step's message has gone out, so the Bode redraw never
@@ -19,6 +19,7 @@ import time
 
 import panel as pn
 from panel.io import hold
+from panel.io.state import set_curdoc
 
 from app.safety import report
 from app.state import DesignState
@@ -37,6 +38,9 @@ log = logging.getLogger("stm_vis.app")
 
 #: A step-2 computation slower than this shows the loading indicator next time [s].
 SLOW_S = 0.3
+#: The surface message leaves this long after the Bode message [ms], so that the browser
+#: paints the Bode curves before plotly's (blocking) 3D redraw starts.
+SURFACE_DELAY_MS = 40
 
 #: Keep the key numbers in sight: the first block of the scrolling main area sticks to its top.
 STICKY_CSS = """
@@ -95,7 +99,7 @@ class Dashboard:
         elif not self._slow_pending:
             self._slow_pending = True
             self._mark_loading()
-            self._doc.add_next_tick_callback(self._surface_tick)
+            self._doc.add_timeout_callback(self._surface_tick, SURFACE_DELAY_MS)
 
     def _mark_loading(self) -> None:
         if self._seconds["surface"] > SLOW_S:
@@ -105,12 +109,22 @@ class Dashboard:
 
     def _surface_tick(self) -> None:
         self._slow_pending = False
-        self._refresh_surface()
-        if self._doc is not None:
-            self._doc.add_next_tick_callback(self._refresh_peaks)
+        doc = self._doc
+        if doc is None:  # session closed meanwhile
+            return
+        with set_curdoc(doc):  # Panel applies model changes at once only for the current doc
+            self._refresh_surface()
+        doc.add_next_tick_callback(self._peaks_tick)
+
+    def _peaks_tick(self) -> None:
+        doc = self._doc
+        if doc is None:
+            return
+        with set_curdoc(doc):
+            self._refresh_peaks()
 
     def _refresh_fast(self) -> None:
-        with hold():
+        with hold(self._doc):
             try:
                 self.controls.sync()
                 self.bode.update(self.state)
@@ -128,7 +142,7 @@ class Dashboard:
 
     def _refresh_surface(self) -> None:
         t0 = time.perf_counter()
-        with hold():
+        with hold(self._doc):
             try:
                 self.surface.update(self.state)
                 self.status.mark("surface")
@@ -141,7 +155,7 @@ class Dashboard:
 
     def _refresh_peaks(self) -> None:
         t0 = time.perf_counter()
-        with hold():
+        with hold(self._doc):
             try:
                 self.peaks.update(self.state)
                 self.status.mark("peaks")

@@ -58,6 +58,8 @@ class SurfaceView:
                     "colorbar": {"title": {"text": "dB"}, "len": 0.75, "thickness": 14},
                     "hovertemplate": "K = %{x:.4g} N/m<br>f = %{y:.4g} Hz<br>%{z:.1f} dB<extra></extra>",
                     "cmin": -200, "cmax": 40,
+                    # no hover contour lines: plotly recomputes them on every hover
+                    "contours": {axis: {"highlight": False} for axis in ("x", "y", "z")},
                 }
             ],
             "layout": {
