@@ -121,8 +121,8 @@ class BodeView:
         self.target_label = Label(x=lo, y=state.target_db, text="", text_font_size="9pt", text_color="#c62828",
                                   x_offset=4, y_offset=3)
         self.iso_span = Span(location=lo, dimension="height", line_color="#2e7d32", line_dash="dashed", line_width=1.5, visible=False)
-        self.iso_label = Label(x=lo, y=0, y_units="screen", text="", text_font_size="9pt", text_color="#2e7d32",
-                               x_offset=-4, y_offset=6, text_align="right", visible=False)
+        self.iso_label = Label(x=lo, y=state.target_db, text="", text_font_size="9pt", text_color="#2e7d32",
+                               x_offset=5, y_offset=4, visible=False)  # at the target crossing
         self.phase_iso_span = Span(location=lo, dimension="height", line_color="#2e7d32", line_dash="dashed", line_width=1, visible=False)
         self.mag.add_layout(self.target_span)
         self.mag.add_layout(self.target_label)
@@ -190,7 +190,8 @@ class BodeView:
         shown = math.isfinite(iso) and lo <= iso <= hi
         for span in (self.iso_span, self.phase_iso_span):
             span.update(location=iso if shown else lo, visible=shown)
-        self.iso_label.update(x=iso if shown else lo, text=f"isolation {iso:.4g} Hz" if shown else "", visible=shown)
+        self.iso_label.update(x=iso if shown else lo, y=state.target_db, text=f"isolation {iso:.4g} Hz" if shown else "",
+                              visible=shown)
         nat = keys.natural_frequencies_hz
         self.natural_src.data = dict(x=nat[(nat >= lo) & (nat <= hi)])
         if math.isfinite(keys.main_peak_hz) and lo <= keys.main_peak_hz <= hi:

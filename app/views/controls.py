@@ -57,6 +57,14 @@ def preset_options() -> dict:
     return opts
 
 
+def table_frame(state) -> pd.DataFrame:
+    """The per-stage table. Value columns are object dtype so that whatever the browser sends
+    (an emptied cell arrives as '', text as text) reaches the state's validation instead of
+    failing inside pandas' float assignment first."""
+    df = pd.DataFrame(state.table_rows())
+    return df.astype({c: object for c in st.TABLE_COLUMNS})
+
+
 def _csv_numbers(values) -> str:
     return ", ".join(f"{v:g}" for v in values)
 
@@ -98,9 +106,8 @@ class ControlsView:
         self.mode = w.RadioButtonGroup(options=["uniform", "per stage"], value=state.mode, css_classes=["ctl-mode"],
                                        color="primary", variant="outline", sizing_mode="stretch_width")
         self.table = w.Tabulator(
-            pd.DataFrame(state.table_rows()), show_index=False, css_classes=["table-stages"], sizing_mode="stretch_width",
-            editors={"stage": None, "M [kg]": {"type": "number", "step": "any"}, "K [N/m]": {"type": "number", "step": "any"},
-                     "C [N·s/m]": {"type": "number", "step": "any"}, "eta": {"type": "number", "step": "any"}},
+            table_frame(state), show_index=False, css_classes=["table-stages"], sizing_mode="stretch_width",
+            editors={"stage": None, **{c: {"type": "input"} for c in st.TABLE_COLUMNS}},
             formatters={c: {"type": "plaintext"} for c in ("M [kg]", "K [N/m]", "C [N·s/m]", "eta")},
             titles={"M [kg]": "M kg", "K [N/m]": "K N/m", "C [N·s/m]": "C N·s/m", "eta": "η"},
             widths={"stage": 52}, configuration={"columnDefaults": {"headerSort": False}},
@@ -244,7 +251,7 @@ class ControlsView:
                 changed = {k: v for k, v in values.items() if getattr(widget, k) != v}
                 if changed:
                     widget.param.update(**changed)
-            table = pd.DataFrame(s.table_rows())
+            table = table_frame(s)
             if per_stage and not table.equals(self.table.value):
                 self.table.value = table
             if self.table.visible != per_stage:

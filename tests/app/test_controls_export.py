@@ -192,3 +192,18 @@ def test_report_png_is_a_readable_image(dash):
     png = report.report_png(dash.state, dpi=60)
     img = Image.open(io.BytesIO(png))
     assert img.format == "PNG" and img.size == (13 * 60, int(9.5 * 60))
+
+
+@pytest.mark.parametrize("typed", ["", "abc", "-1"])
+def test_an_emptied_or_text_cell_reaches_the_validation(dash, typed):
+    # Panel writes the browser's edit into the DataFrame before on_edit runs; with float
+    # columns pandas refuses '' and the user would get no message at all.
+    dash.controls.mode.value = "per stage"
+    table = dash.controls.table
+    column = table.value["K [N/m]"].to_numpy().copy()
+    column[2] = typed
+    table._update_column("K [N/m]", column)  # what Panel does with the edit
+    dash.controls._on_cell(SimpleNamespace(row=2, column="K [N/m]", value=typed))
+    assert dash.state.error.startswith("K of stage 3 = ")
+    assert table.value.loc[2, "K [N/m]"] == 8.1e4
+    assert dash.state.stack.stiffnesses[2] == 8.1e4

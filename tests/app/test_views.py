@@ -257,3 +257,36 @@ def test_status_reports_every_view_current(dash):
         assert f'data-{v}="{r}"' in obj
     assert f'data-revision="{r}"' in obj and 'data-busy="false"' in obj
     assert obj.index("data-revision") < obj.index("data-busy")  # benchmarks/load.py reads them in this order
+
+
+def _doc_with(*viewables):
+    from bokeh.document import Document
+
+    import panel as pn
+
+    doc = Document()
+    doc.add_root(pn.Column(*viewables).get_root(doc))
+    return doc
+
+
+def test_updates_send_data_not_new_figures(dash):
+    doc = _doc_with(*dash.main())
+    before = {m.id for m in doc.models}
+    events = []
+    doc.on_change(events.append)
+    dash.state.submit(n=5, damping=20.0, stages=[2, 3], compare="n values")
+    dash.state.submit(mass=0.2, target_db=-100.0)
+    after = {m.id for m in doc.models}
+    assert after == before  # every update reused the same Bokeh models
+    kinds = {type(e).__name__ for e in events}
+    assert kinds <= {"ColumnDataChangedEvent", "ModelChangedEvent", "ColumnsStreamedEvent", "ColumnsPatchedEvent"}
+
+
+def test_surface_update_sends_only_the_changed_array(dash):
+    doc = _doc_with(dash.surface.plotly)
+    events = []
+    doc.on_change(events.append)
+    dash.state.submit(damping=9.0)
+    columns = [c for e in events if type(e).__name__ == "ColumnDataChangedEvent" for c in e.cols]
+    assert columns == ["z"]  # x and y (the grids) did not change, so they are not re-sent
+    assert {e.attr for e in events if type(e).__name__ == "ModelChangedEvent"} <= {"data", "_render_count"}
