@@ -163,7 +163,7 @@ class BudgetView:
         self.head_f0 = w.FloatInput(label="head resonance f0 [Hz]", value=s.head_f0_hz, css_classes=["ctl-head-f0"], **box)
         self.head_q = w.FloatInput(label="head Q", value=s.head_q, css_classes=["ctl-head-q"], **box)
         self.target = w.FloatInput(label="gap target [pm rms]", value=s.target_pm, css_classes=["ctl-gap-target"], **box)
-        self.example = w.Button(label="Worked example: 6 viton stages, 8 kHz head, VC-C", css_classes=["btn-worked-example"],
+        self.example = w.Button(label="README example: 6 viton stages on VC-C", css_classes=["btn-worked-example"],
                                 color="default", **box)
         self.verdict = pn.pane.HTML("", css_classes=["budget-verdict"], stylesheets=[CSS], sizing_mode="stretch_width", margin=(4, 8))
         self.fig6 = pn.pane.HTML("", css_classes=["budget-fig6"], stylesheets=[CSS], sizing_mode="stretch_width", margin=(4, 8))
@@ -204,8 +204,8 @@ class BudgetView:
         cum = self.cumulative.line("f", "pm", source=self.cum_src, line_color=GAP_COLOR, line_width=2.6, legend_label="gap rms")
         self.target_span = Span(location=1.0, dimension="width", line_color=TARGET_COLOR, line_dash="dashed", line_width=1.8)
         self.cumulative.add_layout(self.target_span)
-        self.target_label = Label(x=0.6, y=1.0, text="target 1 pm", text_color=TARGET_COLOR, text_font_size="9pt",
-                                  x_offset=4, y_offset=3)
+        self.target_label = Label(x=2e4, y=1.0, text="target 1 pm", text_color=TARGET_COLOR, text_font_size="9pt",
+                                  text_align="right", x_offset=-6, y_offset=3)
         self.cumulative.add_layout(self.target_label)
         self.dominant_span = Span(location=1.0, dimension="height", line_color="#57606a", line_dash="dotted", line_width=1.4)
         self.cumulative.add_layout(self.dominant_span)
@@ -219,8 +219,8 @@ class BudgetView:
         for fig in (self.spectra, self.cumulative):
             fig.toolbar.logo = None
             fig.xgrid.minor_grid_line_color = "#f0f0f0"
-        self.plots = pn.Column(pn.pane.Bokeh(self.spectra, sizing_mode="stretch_width", css_classes=["plot-budget-spectra"]),
-                               pn.pane.Bokeh(self.cumulative, sizing_mode="stretch_width", css_classes=["plot-budget-cumulative"]),
+        self.plots = pn.Column(pn.Column(pn.pane.Bokeh(self.spectra, sizing_mode="stretch_width"), css_classes=["plot-budget-spectra"], sizing_mode="stretch_width"),
+                               pn.Column(pn.pane.Bokeh(self.cumulative, sizing_mode="stretch_width"), css_classes=["plot-budget-cumulative"], sizing_mode="stretch_width"),
                                sizing_mode="stretch_width")
 
     @staticmethod
@@ -314,7 +314,7 @@ class BudgetView:
         clo, chi = _log_range(cum["pm"], np.array([target_pm]), decades=6)
         self.cumulative.y_range.update(start=min(clo, target_pm / 3), end=max(chi, target_pm * 3))
         self.target_span.location = target_pm
-        self.target_label.update(x=float(f[0]), y=target_pm, text=f"target {target_pm:g} pm")
+        self.target_label.update(x=float(f[-1]), y=target_pm, text=f"target {target_pm:g} pm")
         fd = b.dominant_frequency_hz
         self.dominant_span.location = fd
         self.dominant_spectra_span.location = fd
@@ -383,11 +383,11 @@ class BudgetView:
         label = lambda t: pn.pane.HTML(f"<div style='font-weight:600;color:#1f3b73;margin-top:4px'>{t}</div>",  # noqa: E731
                                        margin=(4, 8, 0, 8))
         left = pn.Column(
+            self.example,
             label("Floor"), self.source, self.criterion,
             pn.pane.HTML("<span style='font-size:12px'>or upload a measured spectrum (CSV):</span>", margin=(4, 8, 0, 8)),
             self.upload, self.quantity, self.kind, self.unit, self.message, self.file_info,
             label("STM head and target"), self.head_f0, self.head_q, self.target,
-            label("Example"), self.example,
             width=320, css_classes=["budget-inputs"],
         )
         right = pn.Column(self.verdict, self.plots, self.fig6, sizing_mode="stretch_width")

@@ -65,7 +65,7 @@ class DampingView:
         self.fig.add_tools(HoverTool(renderers=[v, h], mode="vline",
                                      tooltips=[("f", "@f{0,0.[00]} Hz"), ("viscous", "@viscous{0.0} dB"), ("hysteretic", "@hysteretic{0.0} dB")]))
         self.table = pn.pane.HTML("", css_classes=["damping-table"], stylesheets=[CSS], sizing_mode="stretch_width", margin=(4, 8))
-        self.plot_pane = pn.pane.Bokeh(self.fig, sizing_mode="stretch_width", css_classes=["plot-damping"])
+        self.plot_pane = pn.Column(pn.pane.Bokeh(self.fig, sizing_mode="stretch_width"), css_classes=["plot-damping"], sizing_mode="stretch_width")
         self.drawn = None
 
     def update(self) -> None:

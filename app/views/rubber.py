@@ -239,8 +239,8 @@ class RubberView:
             label("Use the measured rubber"), self.damping_model, self.use, self.message,
             width=320,
         )
-        right = pn.Column(self.results, pn.Row(pn.pane.Bokeh(self.load_fig, sizing_mode="stretch_width", css_classes=["plot-rubber-load"]),
-                                               pn.pane.Bokeh(self.ring_fig, sizing_mode="stretch_width", css_classes=["plot-rubber-ringdown"]),
+        right = pn.Column(self.results, pn.Row(pn.Column(pn.pane.Bokeh(self.load_fig, sizing_mode="stretch_width"), css_classes=["plot-rubber-load"], sizing_mode="stretch_width"),
+                                               pn.Column(pn.pane.Bokeh(self.ring_fig, sizing_mode="stretch_width"), css_classes=["plot-rubber-ringdown"], sizing_mode="stretch_width"),
                                                sizing_mode="stretch_width"),
                           sizing_mode="stretch_width")
         return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["tab-rubber"])

@@ -130,7 +130,7 @@ class SearchView:
         self.fig.legend.location = "top_right"
         self.fig.legend.label_text_font_size = "9pt"
         self.fig.toolbar.logo = None
-        self.plot_pane = pn.pane.Bokeh(self.fig, sizing_mode="stretch_width", css_classes=["plot-search"])
+        self.plot_pane = pn.Column(pn.pane.Bokeh(self.fig, sizing_mode="stretch_width"), css_classes=["plot-search"], sizing_mode="stretch_width")
 
     # -- inputs ------------------------------------------------------------------------------
     def _on_widget(self, name, event) -> None:
