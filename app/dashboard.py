@@ -3,8 +3,9 @@
 Update order after an accepted change (``state.revision`` advances):
 
 1. at once, in one message (``hold``): widgets mirror the state, Bode view, key numbers;
-2. SURFACE_DELAY_MS later, in one message: 3D surface and map (with the ridge);
-3. on the tick after that: the peak trend.
+2. SURFACE_DELAY_MS later, in one message: 3D surface and map;
+3. on the tick after that: the main-peak ridge on the map and the peak trend (one peak
+   search per K: the slow part, ~1.5 s at n = 30).
 
 Each step runs after the previous step's message has gone out, so the Bode redraw never
 waits for the surface, nor the surface for the peak trend. A loading indicator is put on
@@ -157,6 +158,7 @@ class Dashboard:
         t0 = time.perf_counter()
         with hold(self._doc):
             try:
+                self.surface.update_ridge(self.state)
                 self.peaks.update(self.state)
                 self.status.mark("peaks")
             except Exception as exc:  # noqa: BLE001

@@ -26,7 +26,7 @@ from app import results
 COLOR_SPAN_DB = 400.0
 
 
-def surface_data(state) -> dict:
+def surface_data(state, with_ridge: bool = True) -> dict:
     """Grids and dB for the current state: k [N/m], f [Hz], db (len k, len f), ridge_f [Hz]."""
     k = state.k_grid()
     f = state.surface_freq_grid()
@@ -34,8 +34,15 @@ def surface_data(state) -> dict:
     # from the cache key (moving the K slider then costs no surface work).
     stack = results.without_stiffness(state.stack)
     db = results.surface(stack, results.grid_spec(k), results.grid_spec(f))
-    ridge = results.ridge(stack, results.grid_spec(k))
-    return {"k": k, "f": f, "db": db, "ridge_f": ridge}
+    out = {"k": k, "f": f, "db": db}
+    if with_ridge:
+        out["ridge_f"] = ridge_data(state)
+    return out
+
+
+def ridge_data(state) -> np.ndarray:
+    """Main-peak frequency [Hz] at every K of the surface axis (Fig. 5's points); nan = no peak."""
+    return results.ridge(results.without_stiffness(state.stack), results.grid_spec(state.k_grid()))
 
 
 def _edges(grid: np.ndarray) -> tuple[float, float]:
@@ -108,15 +115,17 @@ class SurfaceView:
         self.map_pane = pn.pane.Bokeh(self.map, css_classes=["plot-map"], sizing_mode="stretch_width")
         self.drawn: dict | None = None
         self._key = None
+        self._ridge_key = None
 
     def _tap(self, event) -> None:
         if event.y is not None:
             self._on_pick_k(float(event.y))
 
     def update(self, state) -> None:
+        """Surface and map image (fast). The ridge follows in :meth:`update_ridge`."""
         key = (results.without_stiffness(state.stack), tuple(state.k_range), tuple(state.freq_range))
         if key != self._key:
-            data = surface_data(state)
+            data = surface_data(state, with_ridge=False)
             self.drawn = data
             self._key = key
             db = data["db"]
@@ -130,9 +139,22 @@ class SurfaceView:
             klo, khi = _edges(data["k"])
             self.mapper.update(low=zmin, high=zmax)
             self.image_src.data = dict(image=[db], x=[flo], y=[klo], dw=[fhi - flo], dh=[khi - klo])
-            ok = np.isfinite(data["ridge_f"])
-            self.ridge_src.data = dict(f=data["ridge_f"][ok], k=data["k"][ok])
+            if self._ridge_key != (key[0], key[1]):
+                self.ridge_src.data = dict(f=np.empty(0), k=np.empty(0))  # stale: hidden until update_ridge
             self.map.x_range.update(start=flo, end=fhi)
             self.map.y_range.update(start=klo, end=khi)
         ks = state.k_selected
         self.k_span.update(location=ks if ks is not None else state.k_range[0], visible=ks is not None)
+
+    def update_ridge(self, state) -> None:
+        """The main-peak ridge over the map (slower: one peak search per K)."""
+        key = (results.without_stiffness(state.stack), tuple(state.k_range))
+        if key == self._ridge_key:
+            return
+        ridge = ridge_data(state)
+        k = state.k_grid()
+        if self.drawn is not None:
+            self.drawn["ridge_f"] = ridge
+        ok = np.isfinite(ridge)
+        self.ridge_src.data = dict(f=ridge[ok], k=k[ok])
+        self._ridge_key = key
