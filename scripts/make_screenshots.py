@@ -44,7 +44,7 @@ def main(argv=None) -> int:
                 console = bh.ConsoleLog(page)
                 bh.open_dashboard(page, server.url)
                 bh.show_preset(page, case_id)
-                png = bh.capture(page, full_page=args.full_page)
+                png = bh.capture(page, viewport=None if args.full_page else bh.VIEWPORT, full_page=args.full_page)
                 out.parent.mkdir(parents=True, exist_ok=True)
                 out.write_bytes(png)
                 print(f"wrote {out} ({case_id})")

@@ -375,8 +375,23 @@ def error_text(page) -> str | None:
     loc = page.locator(".msg-error")
     for i in range(loc.count()):
         if loc.nth(i).is_visible():
-            return loc.nth(i).inner_text().strip()
+            return loc.nth(i).evaluate(_SHADOW_TEXT_JS)
     return None
+
+
+#: Visible text of a Panel pane: its content lives in the host's shadow root, next to <style>s.
+_SHADOW_TEXT_JS = """
+(el) => {
+  const root = el.shadowRoot || el;
+  return Array.from(root.childNodes)
+    .filter((n) => !['STYLE', 'LINK', 'SCRIPT'].includes(n.nodeName))
+    .map((n) => (n.innerText !== undefined ? n.innerText : n.textContent)).join(' ').trim();
+}
+"""
+
+
+def pane_text(page, selector: str) -> str:
+    return page.locator(selector).first.evaluate(_SHADOW_TEXT_JS)
 
 
 def open_dashboard(page, url: str, *, timeout_ms: int = 60_000) -> None:
@@ -425,9 +440,12 @@ SOURCE_BY_NAME_JS = """
 (name) => {
   const m = Bokeh.documents[0].get_model_by_name(name);
   if (!m) return null;
+  // Columns are arrays or typed arrays of numbers, strings, or (multi_line) arrays of arrays.
+  const conv = (x) => (x === null || typeof x === 'number' || typeof x === 'string') ? x
+    : (ArrayBuffer.isView(x) || Array.isArray(x)) ? Array.from(x, conv) : Number(x);
   const data = {};
   for (const [k, v] of (m.data instanceof Map ? m.data.entries() : Object.entries(m.data))) {
-    data[k] = Array.from(v, (x) => (typeof x === 'number' || x === null ? x : (typeof x === 'string' ? x : Number(x))));
+    data[k] = Array.from(v, conv);
   }
   return data;
 }
@@ -468,6 +486,17 @@ def settle_for_screenshot(page) -> None:
     page.evaluate("() => document.activeElement && document.activeElement.blur && document.activeElement.blur()")
     page.add_style_tag(content=FREEZE_CSS)
     page.evaluate("() => document.fonts.ready")
+    # plotly's responsive resize is debounced; force it so the scene has its final size now.
+    page.evaluate(
+        """async () => {
+             const found = [];
+             const walk = (root) => { root.querySelectorAll('*').forEach((el) => {
+               if (el.classList && el.classList.contains('js-plotly-plot')) found.push(el);
+               if (el.shadowRoot) walk(el.shadowRoot); }); };
+             walk(document);
+             if (window.Plotly) { for (const gd of found) { await window.Plotly.Plots.resize(gd); } }
+           }"""
+    )
     wait_for_quiet(page, quiet_ms=500)
 
 
@@ -517,6 +546,12 @@ def nonblank_fraction(png: bytes, background=(255, 255, 255)) -> float:
 # --------------------------------------------------------------------------------------------
 # Driving the controls (css class names from app/README_TESTING.md)
 # --------------------------------------------------------------------------------------------
+
+def slider_values(page, css_class: str) -> list[float]:
+    """The unformatted value(s) of a noUiSlider (aria-valuenow is rounded for display)."""
+    v = page.locator(f".{css_class} .noUi-target").first.evaluate("(el) => el.noUiSlider.get(true)")
+    return [float(x) for x in (v if isinstance(v, list) else [v])]
+
 
 def slider_handle(page, css_class: str, handle: int = 0):
     return page.locator(f".{css_class} .noUi-handle").nth(handle)
@@ -602,12 +637,31 @@ def show_preset(page, case_id: str) -> None:
     wait_for_revision(page, lambda: choose_preset(page, case_id))
 
 
-def capture(page, *, full_page: bool = True, masks=SCREENSHOT_MASKS) -> bytes:
-    """A PNG of the settled page: no animations, hidden caret, mouse parked, fonts loaded."""
-    settle_for_screenshot(page)
-    mask = [page.locator(m) for m in masks if page.locator(m).count()]
-    return page.screenshot(full_page=full_page, animations="disabled", caret="hide",
-                           mask=mask, mask_color="#888888", scale="css")
+#: Viewport of the screenshot tests: tall enough for the Bode view, the map, the 3D surface and
+#: the peak trend of the design tab at once (the template scrolls inside its main area, so a
+#: "full page" screenshot would not show more than the viewport).
+SCREENSHOT_VIEWPORT = {"width": 1400, "height": 1700}
+
+
+def capture(page, *, viewport: dict | None = None, full_page: bool = True, masks=SCREENSHOT_MASKS) -> bytes:
+    """A PNG of the settled page, at ``viewport`` if given (the previous one is restored after):
+    no animations, hidden caret, mouse parked, fonts loaded, plots re-laid out and quiet."""
+    previous = page.viewport_size
+    if viewport and viewport != previous:
+        page.set_viewport_size(viewport)
+        # Bokeh and plotly re-lay out on resize; plotly's afterplot marks "quiet" too.
+        page.wait_for_timeout(300)
+    try:
+        page.evaluate("() => window.scrollTo(0, 0)")
+        settle_for_screenshot(page)
+        mask = [page.locator(m) for m in masks if page.locator(m).count()]
+        return page.screenshot(full_page=full_page, animations="disabled", caret="hide",
+                               mask=mask, mask_color="#888888", scale="css")
+    finally:
+        if viewport and viewport != previous:
+            page.set_viewport_size(previous)
+            page.wait_for_timeout(300)
+            wait_for_quiet(page, quiet_ms=300)
 
 
 # --------------------------------------------------------------------------------------------

@@ -177,7 +177,11 @@ def dashboard(shared_dashboard, browser, dashboard_server, request):
         except RuntimeError as exc:
             shared_dashboard["broken"] = str(exc)
             pytest.fail(str(exc), pytrace=False)
-    bh.reset_to_preset(dash.page, BASE_PRESET)
+    # Skip the reset when nothing was accepted since the last one (read-only and refusal tests).
+    if dash.page.evaluate("() => window.__stmResetRevision") != bh.status(dash.page)["revision"]:
+        bh.reset_to_preset(dash.page, BASE_PRESET)
+        dash.page.evaluate("(r) => { window.__stmResetRevision = r; }", bh.status(dash.page)["revision"])
+    dash.page.evaluate("() => window.scrollTo(0, 0)")
     dash.allow_console_errors = False
     dash.errors_seen = len(dash.console.errors())
     yield dash

@@ -41,7 +41,7 @@ UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
 def test_screenshot_preset_matches_reference(dashboard, case_id):
     page = dashboard.page
     bh.show_preset(page, case_id)
-    actual = bh.capture(page)
+    actual = bh.capture(page, viewport=bh.SCREENSHOT_VIEWPORT, full_page=False)
     reference = bh.REFERENCE_DIR / f"{case_id}.png"
 
     if UPDATE:
