@@ -197,24 +197,19 @@ class Dashboard:
         card = dict(sizing_mode="stretch_width", collapsible=False, margin=(6, 6), header_background="#eef2f8")
         return [
             sticky,
+            pn.Card(bode, title="Bode view: magnitude and phase (Figs. 2, 3, 6); hover for f, dB, phase", **card),
             pn.Row(
-                pn.Card(bode, title="Bode view: magnitude and phase (top stage; Figs. 2, 3, 6)", **card),
-                pn.Card(self.surface.map_pane, title="Map: dB over f and K (tap a K)", **card),
+                pn.Card(self.surface.plotly, title="Surface (Fig. 4): top stage over K and f; drag to rotate", **card),
+                pn.Card(self.surface.map_pane, title="Map: the same data; tap a K to see its curve above", **card),
                 sizing_mode="stretch_width",
             ),
             pn.Row(
-                pn.Card(self.surface.plotly, title="Surface (Fig. 4): drag to rotate", **card),
                 pn.Card(self.peaks.plot_pane, title="Peak trend (Fig. 5)", **card),
+                pn.Card(self.peaks.current_pane, title="Power-law fits f = a·K^b for the current design", **card),
                 sizing_mode="stretch_width",
             ),
-            pn.Card(
-                pn.pane.HTML("<b>Eq. 8: the paper's fits vs ours for the paper's Fig. 5 design (n = 6, M = 0.03 kg)</b>",
-                             margin=(4, 8)),
-                self.peaks.paper_pane,
-                pn.pane.HTML("<b>Fits for the current design</b>", margin=(8, 8, 4, 8)),
-                self.peaks.current_pane,
-                title="Peak-trend fits: ours vs the paper", **card,
-            ),
+            pn.Card(self.peaks.paper_pane,
+                    title="Eq. 8: the paper's fits vs ours, for the paper's Fig. 5 design (n = 6, M = 0.03 kg)", **card),
         ]
 
     def sidebar(self) -> list:

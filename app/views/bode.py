@@ -97,8 +97,8 @@ class BodeView:
             x_axis_type="log", x_range=self.x_range, tools=tools, sizing_mode="stretch_width",
             toolbar_location="right", min_border_left=70,
         )
-        self.mag = figure(name="bode-mag", css_classes=["plot-bode-mag"], height=330, y_axis_label="|X/Y₀| [dB]", **common)
-        self.phase = figure(name="bode-phase", css_classes=["plot-bode-phase"], height=210, x_axis_label="frequency [Hz]", y_axis_label="phase [deg]", **common)
+        self.mag = figure(name="bode-mag", css_classes=["plot-bode-mag"], height=300, y_axis_label="|X/Y₀| [dB]", **common)
+        self.phase = figure(name="bode-phase", css_classes=["plot-bode-phase"], height=170, x_axis_label="frequency [Hz]", y_axis_label="phase [deg]", **common)
         self.mag.title.text = "Transmissibility X/Y₀ (Eq. 7)"
         self.mag.xaxis.axis_label = None
         self.mag_lines, self.phase_lines = [], []

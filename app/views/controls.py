@@ -103,6 +103,8 @@ class ControlsView:
         self.target_entry = w.FloatInput(label="", value=state.target_db, css_classes=["ctl-target-entry"], **entry)
         self.stages = w.MultiChoice(label="also show stages", options=self._stage_options(state.n), value=list(state.stages),
                                     css_classes=["ctl-stages"], sizing_mode="stretch_width", placeholder="top stage only")
+        self.all_stages = w.Button(label="show every stage", css_classes=["btn-all-stages"], sizing_mode="stretch_width")
+        self.top_only = w.Button(label="top stage only", css_classes=["btn-top-only"], sizing_mode="stretch_width")
         self.mode = w.RadioButtonGroup(options=["uniform", "per stage"], value=state.mode, css_classes=["ctl-mode"],
                                        color="primary", variant="outline", sizing_mode="stretch_width")
         self.table = w.Tabulator(
@@ -150,6 +152,7 @@ class ControlsView:
             pn.Row(self.fmin_entry, self.fmax_entry, margin=0),
             pair(self.target, self.target_entry),
             self.stages,
+            pn.Row(self.all_stages, self.top_only, sizing_mode="stretch_width", margin=0),
             h("Compare"),
             self.compare,
             self.compare_n,
@@ -200,6 +203,8 @@ class ControlsView:
         self.pin.on_click(safe(s, lambda e: s.pin_current() and s.submit(compare="pinned")))
         self.clear_pins.on_click(safe(s, lambda e: s.clear_pins()))
         self.clear_k.on_click(safe(s, lambda e: s.submit(k_selected=None)))
+        self.all_stages.on_click(safe(s, lambda e: self._submit(stages=list(range(1, s.n)))))
+        self.top_only.on_click(safe(s, lambda e: self._submit(stages=[])))
         self.table.on_edit(safe(s, self._on_cell))
 
     def _on_cell(self, event) -> None:

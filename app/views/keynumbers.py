@@ -60,7 +60,7 @@ class KeyNumbersView:
     def __init__(self, state):
         self.numbers = pn.pane.HTML("", css_classes=["key-numbers"], stylesheets=[CSS], sizing_mode="stretch_width", margin=(4, 8))
         self.paper = pn.pane.HTML("", css_classes=["key-paper"], stylesheets=[CSS], sizing_mode="stretch_width",
-                                  visible=False, max_height=150, styles={"overflow-y": "auto"}, margin=(0, 8, 4, 8))
+                                  visible=False, max_height=120, styles={"overflow-y": "auto"}, margin=(0, 8, 4, 8))
         self.drawn: dict | None = None
 
     def update(self, state) -> None:

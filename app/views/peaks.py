@@ -66,7 +66,7 @@ def current_table(trend) -> pd.DataFrame:
 class PeaksView:
     def __init__(self, state):
         self.fig = figure(
-            name="peaks-fig", css_classes=["plot-peaks-fig"], x_axis_type="log", y_axis_type="log", height=380, sizing_mode="stretch_width",
+            name="peaks-fig", css_classes=["plot-peaks-fig"], x_axis_type="log", y_axis_type="log", height=430, sizing_mode="stretch_width",
             x_axis_label="K [N/m]", y_axis_label="main-peak frequency f_M [Hz]",
             title="Main peak vs K, current n and M (lines: f = a·K^b)",
             tools="pan,wheel_zoom,box_zoom,reset,save", min_border_left=70,
@@ -86,13 +86,15 @@ class PeaksView:
         self.fig.add_tools(HoverTool(renderers=self.points, tooltips=[("K", "@k{0.[000]a} N/m"), ("f_M", "@f{0,0.[00]} Hz")]))
         self.plot_pane = pn.pane.Bokeh(self.fig, css_classes=["plot-peaks"], sizing_mode="stretch_width")
         self.paper_pane = pn.widgets.Tabulator(
-            paper_table(), disabled=True, show_index=False, css_classes=["table-peaks"], sizing_mode="stretch_width",
-            layout="fit_data_stretch", widths={"why they differ / note": 420}, header_align="left",
-            configuration={"columnDefaults": {"formatter": "plaintext"}},
+            paper_table(), disabled=True, selectable=False, show_index=False, css_classes=["table-peaks"], sizing_mode="stretch_width",
+            layout="fit_columns", header_align="left",
+            widths={"quantity": 210, "paper (Eq. 8)": 140, "ours (paper's design)": 160, "agrees": 70},
+            formatters={"why they differ / note": {"type": "textarea"}},
+            configuration={"columnDefaults": {"headerSort": False}},
         )
         self.current_pane = pn.widgets.Tabulator(
-            current_table(trend_for(state)), disabled=True, show_index=False, css_classes=["table-peaks-current"],
-            sizing_mode="stretch_width", layout="fit_data_stretch",
+            current_table(trend_for(state)), disabled=True, selectable=False, show_index=False, css_classes=["table-peaks-current"],
+            sizing_mode="stretch_width", layout="fit_data_stretch", configuration={"columnDefaults": {"headerSort": False}},
         )
         self.drawn = None
         self._key = None

@@ -207,3 +207,12 @@ def test_an_emptied_or_text_cell_reaches_the_validation(dash, typed):
     assert dash.state.error.startswith("K of stage 3 = ")
     assert table.value.loc[2, "K [N/m]"] == 8.1e4
     assert dash.state.stack.stiffnesses[2] == 8.1e4
+
+
+def test_every_stage_and_top_only_buttons(dash):
+    dash.state.submit(n=5)
+    dash.controls.all_stages.clicks += 1
+    assert dash.state.stages == [1, 2, 3, 4]
+    assert dash.bode.stage_src.data["label"] == ["stage 1", "stage 2", "stage 3", "stage 4"]
+    dash.controls.top_only.clicks += 1
+    assert dash.state.stages == [] and dash.bode.stage_src.data["label"] == []
