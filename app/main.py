@@ -4,6 +4,7 @@ Thin on purpose: build the page, sync the design with the URL, clean up on sessi
 Runs once per browser session.
 """
 
+import logging
 import pathlib
 import sys
 
@@ -20,7 +21,9 @@ from app.theme import use_offline_fonts  # noqa: E402
 use_offline_fonts()
 
 pn.extension("plotly", "tabulator", throttled=True, notifications=False, design="fast")
-pn.config.exception_handler = lambda exc: None  # errors are shown by app.safety, never as tracebacks
+# Callbacks report their own errors as one sentence (app.safety); anything that still escapes
+# is logged on the server and never shown as a traceback in the page.
+pn.config.exception_handler = lambda exc: logging.getLogger("stm_vis.app").error("unhandled callback error", exc_info=exc)
 
 dashboard = Dashboard()
 if pn.state.location is not None:

@@ -35,8 +35,8 @@ def test_log_slider_release_sets_the_value(dash):
     assert dash.state.stiffness == pytest.approx(1e3, rel=1e-12)  # 10**3.0: float rounding only
     assert dash.controls.k_entry.value == dash.state.stiffness
     release(dash.controls.freq, (0.0, 2.0))
-    assert dash.state.freq_range == pytest.approx((1.0, 100.0), rel=1e-12)
-    assert dash.controls.fmin_entry.value == pytest.approx(1.0, rel=1e-12)
+    assert dash.state.freq_range == pytest.approx((1.0, 100.0), rel=1e-12)  # 10**0, 10**2: float rounding only
+    assert dash.controls.fmin_entry.value == pytest.approx(1.0, rel=1e-12)  # same value mirrored back
 
 
 def test_dragging_without_release_changes_nothing(dash):
