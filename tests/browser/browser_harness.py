@@ -101,7 +101,7 @@ class PanelServer:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}/{self.app_dir.name}"
 
-    def start(self, timeout: float = 90.0) -> "PanelServer":
+    def start(self, timeout: float = 180.0) -> "PanelServer":
         if not (self.app_dir / "main.py").is_file() and not self.app_dir.with_suffix(".py").is_file():
             raise RuntimeError(f"no dashboard to serve: {self.app_dir}/main.py does not exist")
         self.port = self.port or free_port()
@@ -114,25 +114,34 @@ class PanelServer:
             "--allow-websocket-origin", f"127.0.0.1:{self.port}",
             # Pages of finished tests close their websocket; free their sessions promptly.
             "--check-unused-sessions", "2000", "--unused-session-lifetime", "5000",
+            "--liveness",
         ]
         env = dict(os.environ, PYTHONUNBUFFERED="1", BOKEH_BROWSER="none")
         self.process = subprocess.Popen(
             cmd, cwd=self.app_dir.parent, stdout=self._log, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL, env=env, preexec_fn=_die_with_parent,
         )
+        # Ready = the cheap /liveness endpoint answers, then one GET of the app page succeeds.
+        # Each GET of /app builds a whole session on the server (seconds on a busy 2-core
+        # machine), so it is not polled with short timeouts, which would pile up sessions.
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if self.process.poll() is not None:
-                raise RuntimeError(f"panel serve exited with {self.process.returncode}:\n{self.log_text()}")
-            try:
-                with urllib.request.urlopen(self.url, timeout=5) as resp:
-                    if resp.status == 200:
-                        return self
-            except (urllib.error.URLError, ConnectionError, TimeoutError, OSError):
-                pass
-            time.sleep(0.25)
-        self.stop()
-        raise RuntimeError(f"panel serve not ready at {self.url} after {timeout:.0f} s:\n{self.log_text()}")
+        live = f"http://127.0.0.1:{self.port}/liveness"
+        for url, per_try in ((live, 2.0), (self.url, None)):
+            while True:
+                if self.process.poll() is not None:
+                    raise RuntimeError(f"panel serve exited with {self.process.returncode}:\n{self.log_text()}")
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    self.stop()
+                    raise RuntimeError(f"panel serve not ready at {url} after {timeout:.0f} s:\n{self.log_text()}")
+                try:
+                    with urllib.request.urlopen(url, timeout=per_try or remaining) as resp:
+                        if resp.status == 200:
+                            break
+                except (urllib.error.URLError, ConnectionError, TimeoutError, OSError):
+                    pass
+                time.sleep(0.2)
+        return self
 
     def log_text(self, tail: int = 4000) -> str:
         if self.log_path and self.log_path.exists():
