@@ -5,13 +5,16 @@
     .venv/bin/python benchmarks/load.py --url https://host/app --pid 1234 --settle 80
 
 Each session is what a browser tab is to the server: an HTTP GET of the page (which creates the
-session and carries its token), then the Bokeh websocket on ``<page>/ws``. A session changes
-a slider's ``value`` and ``value_throttled`` together (what a browser sends when a drag ends)
-and measures the *update latency*: from sending that PATCH-DOC to receiving the server's
-PATCH-DOC that carries the recomputed result (a data-bearing event: new ColumnDataSource
-columns, a Plotly pane's ``data``, an HTML pane's ``text``...). It then waits for the next tick
-of its R-per-second clock; a slow answer delays the next change (closed loop), and the
-achieved rate is reported beside the requested one.
+session and carries its token), the Bokeh websocket on ``<page>/ws``, and BokehJS's
+``document_ready`` event. A session changes a slider's ``value`` and ``value_throttled``
+together (what a browser sends when a drag ends) and measures the *update latency*: from
+sending that PATCH-DOC to receiving the server's first PATCH-DOC carrying recomputed data (new
+ColumnDataSource columns or a Plotly pane's ``data``). For the dashboard it also measures the
+*complete* latency: until its ``.app-status`` reports every view redrawn (data-busy="false"
+at a new revision, app/README_TESTING.md). It then waits for the next tick of its
+R-per-second clock; a slow answer delays the next change (closed loop), so the achieved rate is
+reported beside the requested one, and an update not answered within --update-timeout is an
+error.
 
 Memory: resident set size (RSS) of the server process and its children (``--num-procs``) is
 read from psutil when installed, else /proc/PID/status. The *idle baseline* is taken after
@@ -529,6 +532,10 @@ class LoadResult:
     rss_idle: int | None = None
     rss_loaded: int | None = None
     rss_after: int | None = None
+    #: RSS after each further round of the same load (``rounds`` > 1): growth from round to
+    #: round is a leak, while a first-round rise that then stays flat is the allocator's and the
+    #: caches' high-water mark.
+    rss_after_rounds: list[int] = dataclasses.field(default_factory=list)
 
     def percentile(self, q: float, data: list[float] | None = None) -> float:
         """Nearest-rank percentile of the first-result latencies (or of ``data``)."""
@@ -537,9 +544,12 @@ class LoadResult:
             return float("nan")
         return data[min(len(data) - 1, max(0, round(q / 100 * len(data) + 0.5) - 1))]
 
+    rounds: int = 1
+
     @property
     def achieved_rate_hz(self) -> float:
-        return self.updates / (self.sessions * self.duration_s) if self.sessions else 0.0
+        total = self.sessions * self.duration_s * self.rounds
+        return self.updates / total if total else 0.0
 
     @property
     def rss_per_session(self) -> float | None:
@@ -572,6 +582,8 @@ class LoadResult:
                                     else round(self.rss_per_session / mib, 2)),
             "rss_after_close_mib": self.rss_after and round(self.rss_after / mib, 1),
             "rss_growth_vs_idle": None if self.rss_growth is None else round(self.rss_growth, 3),
+            "rss_after_each_round_mib": [round(r / mib, 1) for r in
+                                         ([self.rss_after] if self.rss_after else []) + self.rss_after_rounds],
         }
 
 
@@ -621,10 +633,12 @@ async def _drive(session: Session, selector: dict, rate: float, duration: float,
 async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, duration: float = 60.0,
                    selector: dict | None = None, pids: list[int] = (), settle: float = 5.0,
                    warmup: bool = True, update_timeout: float = 10.0, open_concurrency: int = 2,
-                   log: Callable[[str], None] = lambda s: None, **session_kwargs: Any) -> LoadResult:
-    """Run the load and measure it (see the module docstring)."""
+                   log: Callable[[str], None] = lambda s: None, rounds: int = 1,
+                   **session_kwargs: Any) -> LoadResult:
+    """Run the load and measure it (see the module docstring). With ``rounds`` > 1 the same
+    load is repeated; latencies and errors accumulate, RSS is noted after each round."""
     selector = selector or {"name": "Slider"}
-    result = LoadResult(sessions, rate, duration, 0, [], [], [])
+    result = LoadResult(sessions, rate, duration, 0, [], [], [], rounds=rounds)
 
     def measure() -> int | None:
         return sum(rss_bytes(pid) for pid in pids) if pids else None
@@ -643,23 +657,28 @@ async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, dura
         await _settle(settle, measure)
     result.rss_idle = measure()
 
-    log(f"opening {sessions} sessions")
     gate = asyncio.Semaphore(open_concurrency)
 
     async def guarded() -> Session | None:
         async with gate:
             return await _open_session(page_url, session_kwargs, result)
 
-    opened = [s for s in await asyncio.gather(*(guarded() for _ in range(sessions))) if s]
-    log(f"{len(opened)} open; driving {rate}/s for {duration} s")
-    await asyncio.gather(*(_drive(s, selector, rate, duration, result, update_timeout)
-                           for s in opened))
-    result.rss_loaded = measure()
-    for s in opened:
-        await s.close()
-    log("closed; waiting for the server to discard the sessions")
-    await _settle(settle, measure)
-    result.rss_after = measure()
+    for round_ in range(rounds):
+        log(f"round {round_ + 1}/{rounds}: opening {sessions} sessions")
+        opened = [s for s in await asyncio.gather(*(guarded() for _ in range(sessions))) if s]
+        log(f"{len(opened)} open; driving {rate}/s for {duration} s")
+        await asyncio.gather(*(_drive(s, selector, rate, duration, result, update_timeout)
+                               for s in opened))
+        if round_ == 0:
+            result.rss_loaded = measure()
+        for s in opened:
+            await s.close()
+        log("closed; waiting for the server to discard the sessions")
+        await _settle(settle, measure)
+        if round_ == 0:
+            result.rss_after = measure()
+        else:
+            result.rss_after_rounds.append(measure())
     return result
 
 
@@ -693,6 +712,8 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--num-procs", type=int, default=1, help="--num-procs of the started server")
     p.add_argument("--num-threads", type=int, help="--num-threads of the started server")
     p.add_argument("--settle", type=float, help="seconds to wait for sessions to be discarded")
+    p.add_argument("--rounds", type=int, default=1, help="repeat the load (leak vs high-water)")
+    p.add_argument("--update-timeout", type=float, default=10.0, help="an update slower is an error")
     p.add_argument("--max-p95", type=float, default=1.0, help="goal: p95 latency [s]")
     p.add_argument("--max-rss-growth", type=float, default=0.20, help="goal: RSS after close vs idle")
     p.add_argument("--json", help="write the summary here")
@@ -734,7 +755,8 @@ def main(argv: list[str] | None = None) -> int:
             settle = args.settle if args.settle is not None else 4.0
         result = asyncio.run(run_load(url, sessions=args.sessions, rate=args.rate,
                                       duration=args.duration, selector=selector, pids=pids,
-                                      settle=settle, log=log))
+                                      settle=settle, log=log, rounds=args.rounds,
+                                      update_timeout=args.update_timeout))
     summary = result.summary()
     failed = check_goals(result, args.max_p95, args.max_rss_growth)
     summary["goals_failed"] = failed

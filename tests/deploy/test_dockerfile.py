@@ -13,6 +13,7 @@ import json
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -33,6 +34,8 @@ SERVE_SH = REPO / "deploy" / "serve.sh"
 HEALTHCHECK = REPO / "deploy" / "healthcheck.py"
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())
 HADOLINT = Path(sys.executable).parent / "hadolint"
+if not HADOLINT.exists() and shutil.which("hadolint"):
+    HADOLINT = Path(shutil.which("hadolint"))
 EXACT_PIN = re.compile(r"^([A-Za-z0-9][A-Za-z0-9._-]*)==([0-9][0-9A-Za-z.+!-]*)$")
 
 

@@ -1,5 +1,7 @@
 """A server restart while a dashboard page is open (an update of the lab server, a crash).
 
+(The first page load also checks that the real dashboard fetches nothing from another host.)
+
 The page must either reconnect by itself (``pn.extension(reconnect=True)``) or clearly say
 that it lost the server; in both cases the design comes back from the URL (the dashboard
 syncs its state to the query string), because the new process has no memory of the session.
@@ -33,9 +35,13 @@ def test_page_survives_a_server_restart_and_the_design_comes_back_from_the_url(t
     port = free_port()
     server = start_server(app, port=port, env={"STM_VIS_LOG_LEVEL": "warning"}, log_dir=tmp_path)
     try:
-        with chromium_page() as (page, console, _):
+        with chromium_page() as (page, console, requests):
             page.goto(server.page_url, timeout=60_000)
             page.wait_for_selector(IDLE, timeout=60_000)
+            # Every script, stylesheet and font comes from the server itself (offline lab).
+            own = (server.base_url, f"blob:{server.base_url}", "data:")
+            foreign = sorted({r for r in requests if not r.startswith(own)})
+            assert not foreign, f"the dashboard loads resources from elsewhere: {foreign[:5]}"
             # Change the design the way a user does: the K slider, by keyboard.
             revision = int(page.get_attribute(".app-status-inner", "data-revision"))
             page.focus(".ctl-k .noUi-handle")
@@ -52,7 +58,7 @@ def test_page_survives_a_server_restart_and_the_design_comes_back_from_the_url(t
             connections = opened(console)
 
             server.stop()
-            deadline = time.monotonic() + 10
+            deadline = time.monotonic() + 5
             said_lost = False
             while time.monotonic() < deadline and not said_lost:
                 page.wait_for_timeout(500)
