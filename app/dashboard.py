@@ -41,7 +41,7 @@ log = logging.getLogger("stm_vis.app")
 SLOW_S = 0.3
 #: The surface message leaves this long after the Bode message [ms], so that the browser
 #: paints the Bode curves before plotly's (blocking) 3D redraw starts.
-SURFACE_DELAY_MS = 40
+SURFACE_DELAY_MS = 100
 
 #: Keep the key numbers in sight: the first block of the scrolling main area sticks to its top.
 STICKY_CSS = """

@@ -290,3 +290,15 @@ def test_surface_update_sends_only_the_changed_array(dash):
     columns = [c for e in events if type(e).__name__ == "ColumnDataChangedEvent" for c in e.cols]
     assert columns == ["z"]  # x and y (the grids) did not change, so they are not re-sent
     assert {e.attr for e in events if type(e).__name__ == "ModelChangedEvent"} <= {"data", "_render_count"}
+
+
+def test_loading_indicator_only_after_a_slow_computation(dash):
+    dash._seconds = {"surface": 0.01, "peaks": 0.01}  # fast last time: no indicator
+    dash._mark_loading()
+    assert not dash.surface.plotly.loading and not dash.peaks.plot_pane.loading
+    dash._seconds = {"surface": 2.0, "peaks": 2.0}  # slow last time: show it while recomputing
+    dash._mark_loading()
+    assert dash.surface.plotly.loading and dash.surface.map_pane.loading and dash.peaks.plot_pane.loading
+    dash._refresh_surface()
+    dash._refresh_peaks()
+    assert not dash.surface.plotly.loading and not dash.peaks.plot_pane.loading
