@@ -105,7 +105,7 @@ class ExportView:
             self.curves, self.surface, self.peaks, self.design, self.report,
             pn.pane.HTML("<span style='font-size:12px'>Load a design (JSON):</span>", margin=(4, 8, 0, 8)),
             self.upload,
-            pn.pane.HTML("<span style='font-size:11px;color:#57606a'>PNG: use the save tool of each plot. "
+            pn.pane.HTML("<span style='font-size:11px;color:#57606a'>PNG of a single plot: its toolbar save tool. "
                          "The page URL carries the design: copy it to share the view.</span>", margin=(0, 8)),
             sizing_mode="stretch_width",
         )
