@@ -105,6 +105,8 @@ class FloorToTip:
 
     def _on_tab(self, event) -> None:
         self.active = int(event.new)
+        if self.active == 2:  # the search shows the rubber it would use (the measured one may be new)
+            self.search._render_visibility()
         if self.active in DRAWN_TABS and self.drawn[DRAWN_TABS[self.active]] != self.changes:
             if self._doc is None:
                 self._refresh()

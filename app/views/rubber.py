@@ -70,14 +70,14 @@ class RubberView:
 
     def _build_figures(self) -> None:
         tools = "pan,wheel_zoom,box_zoom,reset,save"
-        self.load_fig = figure(name="rubber-load-fig", height=300, sizing_mode="stretch_width", tools=tools,
+        self.load_fig = figure(name="rubber-load-fig", height=280, sizing_mode="stretch_width", tools=tools,
                                x_axis_label="deflection δ [mm]", y_axis_label="force F [N]", min_border_left=60)
         self.load_fig.title.text = "Force–deflection: data and Hooke's-law fit"
         self.load_src = ColumnDataSource(dict(x=[], y=[]), name="rubber-load-src")
         self.load_fit_src = ColumnDataSource(dict(x=[], y=[]), name="rubber-load-fit-src")
         self.load_fig.scatter("x", "y", source=self.load_src, size=7, color="#1f3b73", legend_label="measured")
         self.load_fig.line("x", "y", source=self.load_fit_src, line_color="#c2185b", line_width=2, legend_label="fit")
-        self.ring_fig = figure(name="rubber-ring-fig", height=300, sizing_mode="stretch_width", tools=tools,
+        self.ring_fig = figure(name="rubber-ring-fig", height=280, sizing_mode="stretch_width", tools=tools,
                                x_axis_label="time [s]", y_axis_label="displacement [file units]", min_border_left=60)
         self.ring_fig.title.text = "Ring-down: record and fitted envelope ±X₀e^(−σt)"
         self.ring_src = ColumnDataSource(dict(t=[], x=[]), name="rubber-ring-src")
@@ -239,7 +239,7 @@ class RubberView:
             label("Use the measured rubber"), self.damping_model, self.use, self.message,
             width=320,
         )
-        right = pn.Column(self.results, pn.Row(pn.Column(pn.pane.Bokeh(self.load_fig, sizing_mode="stretch_width"), css_classes=["plot-rubber-load"], sizing_mode="stretch_width"),
+        right = pn.Column(self.results, pn.Column(pn.Column(pn.pane.Bokeh(self.load_fig, sizing_mode="stretch_width"), css_classes=["plot-rubber-load"], sizing_mode="stretch_width"),
                                                pn.Column(pn.pane.Bokeh(self.ring_fig, sizing_mode="stretch_width"), css_classes=["plot-rubber-ringdown"], sizing_mode="stretch_width"),
                                                sizing_mode="stretch_width"),
                           sizing_mode="stretch_width")

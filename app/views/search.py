@@ -6,8 +6,10 @@ custom K/C/η), limits (stages, total mass, plate mass range, head mass) and the
 The trade-off plot shows every design tried as total mass against isolation frequency, pass /
 fail coloured, with the lightest passing design marked; one click loads it into the DesignState.
 
-Threading: the search runs in a worker thread (a module-wide ThreadPoolExecutor; numpy releases
-the GIL), so the server's event loop stays free for every session. Progress and the result come
+Threading: the search runs off the event loop: in a worker thread (a module-wide
+ThreadPoolExecutor) when small, and in a child process (app/search_worker.py) when large,
+because design_search holds the GIL for most of its loop and a thread alone slowed every
+session's updates to seconds. Progress and the result come
 back to the session with ``Document.add_next_tick_callback`` — the one Document method that is
 safe to call from another thread (Bokeh docs, "Updating from threads"). Without a server
 document (tests, notebooks) the search runs synchronously.
@@ -28,6 +30,7 @@ from bokeh.models import ColumnDataSource, HoverTool, Label
 from bokeh.plotting import figure
 
 import vis_core as vc
+from app import search_worker
 from app.budget_state import CRITERIA, RUBBER_CHOICES, SearchInputs
 from app.safety import safe
 from app.state import DesignValueError
@@ -39,6 +42,18 @@ log = logging.getLogger("stm_vis.app")
 #: Searches of all sessions share these workers (each search is numpy-bound and short).
 EXECUTOR = ThreadPoolExecutor(max_workers=2, thread_name_prefix="stm-vis-search")
 PASS_COLOR, FAIL_COLOR, INFEASIBLE_COLOR, BEST_COLOR = "#1a7f37", "#cf222e", "#bbbbbb", "#f2a900"
+
+
+#: Searches costlier than this (plate masses × Σ stages; the default search is 2 160, ~0.2 s)
+#: run in a child process: design_search holds the GIL for most of its loop, and a thread
+#: alone slowed other sessions' updates to seconds (app/search_worker.py). Smaller ones run
+#: in a thread: a child process costs ~2 s to start the first time.
+PROCESS_COST = 10_000
+
+
+def search_cost(limits: vc.DesignLimits) -> int:
+    stages = range(limits.min_stages, limits.max_stages + 1)
+    return limits.n_plate_masses * sum(stages)
 
 
 def points_for(result: vc.DesignSearchResult) -> dict:
@@ -144,6 +159,8 @@ class SearchView:
         self._syncing = True
         try:
             for name, widget in self.widgets.items():
+                if name in ("stiffness", "damping", "loss_factor") and self.inputs.rubber != "custom":
+                    continue  # showing the chosen rubber (see _render_visibility)
                 v = getattr(self.inputs, name)
                 if widget.value != v:
                     widget.value = v
@@ -155,6 +172,20 @@ class SearchView:
         custom = s.rubber == "custom"
         for n in ("stiffness", "damping", "loss_factor"):
             self.widgets[n].disabled = not custom
+        if not custom:  # the disabled boxes show the rubber that will be searched with
+            try:
+                r = s.rubber_properties(self.design.stack, self.measured())
+                shown = {"stiffness": r.stiffness, "damping": r.damping, "loss_factor": r.loss_factor}
+            except DesignValueError:
+                shown = {"stiffness": None, "damping": None, "loss_factor": None}
+            self._syncing = True
+            try:
+                for n, v in shown.items():
+                    self.widgets[n].value = v
+            finally:
+                self._syncing = False
+        elif any(self.widgets[n].value != getattr(s, n) for n in ("stiffness", "damping", "loss_factor")):
+            self.sync()
         att = s.requirement == "attenuation"
         for n in ("attenuation_db", "attenuation_hz"):
             self.widgets[n].visible = att
@@ -177,6 +208,7 @@ class SearchView:
 
     def run(self) -> bool:
         """Start a search (in a worker thread when served). False if refused or one is running."""
+        self._render_visibility()
         with self._lock:
             if self.state == "running":
                 self.inputs.refuse("A search is already running; wait for it to finish.")
@@ -221,7 +253,12 @@ class SearchView:
                 doc.add_next_tick_callback(partial(self._progress, done, total))
 
         try:
-            result = self._search(job, progress)
+            if search_cost(job[2]) > PROCESS_COST:
+                t0 = time.perf_counter()
+                result = search_worker.search_in_process(*job, progress=progress)
+                self.seconds = time.perf_counter() - t0
+            else:
+                result = self._search(job, progress)
         except Exception as exc:  # noqa: BLE001 - reported in the page
             log.exception("design search failed")
             doc.add_next_tick_callback(partial(self._failed, exc))
@@ -288,7 +325,13 @@ class SearchView:
                     f"C = {r.rubber.damping:.3g} N·s/m, η = {r.rubber.loss_factor:.3g}. {len(r)} designs in "
                     f"{self.seconds:.2f} s; {n_pass} pass.</div>")
             if r.best_index is None:
-                body = head + "<div class='fail'>No design within the limits meets the requirement.</div>"
+                ok = np.flatnonzero(r.feasible)
+                closest = ""
+                if ok.size:
+                    j = int(ok[np.argmax(r.margin_db[ok])])
+                    closest = (f" Closest within the mass limit: n = {int(r.n_stages[j])}, {r.plate_mass_kg[j] * 1e3:.4g} g "
+                               f"plates ({r.total_mass_kg[j]:.3g} kg), margin {r.margin_db[j]:+.1f} dB.")
+                body = head + f"<div class='fail'>No design within the limits meets the requirement.{closest}</div>"
             else:
                 i = r.best_index
                 attrs += (f" data-best-n='{int(r.n_stages[i])}' data-best-plate-kg='{r.plate_mass_kg[i]:.8g}'"

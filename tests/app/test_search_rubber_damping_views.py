@@ -20,7 +20,10 @@ from app.state import DesignState
 from app.views.damping import DampingView
 from app.views.floor_to_tip import TAB_NAMES, FloorToTip, add_tabs
 from app.views.rubber import RubberView
+from app.budget_state import RUBBER_CHOICES
 from app.views.search import EXECUTOR, SearchView
+
+RUBBER_PAPER = RUBBER_CHOICES[0]
 
 
 def attr(html_text, name):
@@ -296,3 +299,46 @@ def test_only_the_visible_tab_redraws_when_served():
     ftt.cleanup()
     d.submit(n=5)
     assert ftt.changes == 1  # no watcher left after cleanup
+
+
+def test_search_shows_the_rubber_it_will_use_and_the_closest_design():
+    d = DesignState()
+    rubber_view = RubberView(d)
+    s = SearchView(d, measured=rubber_view.measured)
+    s.widgets["rubber"].value = "current design"
+    assert s.widgets["stiffness"].value == d.stiffness and s.widgets["damping"].value == d.damping
+    assert s.inputs.stiffness == 8.12e4  # the custom values are untouched
+    s.widgets["rubber"].value = "custom"
+    assert s.widgets["stiffness"].value == 8.12e4
+    # VC-C with an 8 kHz head: no viton stack within 5 kg passes (README); the summary names the closest.
+    assert s.inputs.submit(rubber=RUBBER_PAPER, requirement="gap noise", n_plate_masses=12)
+    s.run()
+    assert s.result.best_index is None and "Closest within the mass limit" in s.summary.object
+    r = s.result
+    best_margin = max(m for m, ok in zip(r.margin_db, r.feasible) if ok)
+    assert f"{best_margin:+.1f} dB" in s.summary.object
+
+
+def test_large_search_runs_in_a_child_process(search, monkeypatch):
+    import app.views.search as sv
+    from app import search_worker
+
+    calls = []
+    real = search_worker.search_in_process
+    monkeypatch.setattr(search_worker, "search_in_process", lambda *a, **k: calls.append(1) or real(*a, **k))
+    monkeypatch.setattr(sv, "PROCESS_COST", 0)  # every search counts as large
+    doc = FakeDoc()
+    search._doc = doc
+    assert search.inputs.submit(max_stages=4, n_plate_masses=10)
+    assert search.run()
+    for _ in range(1200):  # up to 60 s: the first child process starts the forkserver
+        doc.run_all()
+        if search.state != "running":
+            break
+        threading.Event().wait(0.05)
+    doc.run_all()
+    assert calls == [1] and search.state == "done"
+    ref = vc.design_search(vc.RubberProperties(8.12e4, 3.5), vc.AttenuationRequirement(),
+                           vc.DesignLimits(max_stages=4, n_plate_masses=10))
+    np.testing.assert_array_equal(search.result.margin_db, ref.margin_db)  # same code, same inputs: bit-equal
+    assert search.result.best_index == ref.best_index

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 
 import pytest
 
@@ -199,8 +200,12 @@ def test_screenshot_worked_example_matches_reference(ftt):
     page.set_viewport_size(SHOT_VIEWPORT)
     try:
         page.evaluate("() => document.querySelectorAll('*').forEach((el) => { if (el.scrollTop) el.scrollTop = 0; })")
-        bh.wait_for_quiet(page, quiet_ms=500)
-        actual = bh.capture(page, masks=(".app-status", ".ftt-status"))
+        bh.settle_for_screenshot(page)
+        # The main area only: the sidebar belongs to the design tab's tests (and changes with it).
+        # The file input shows the browser's last chosen file name: masked.
+        masks = [page.locator(m) for m in (".ftt-status", ".upload-floor-csv") if page.locator(m).count()]
+        actual = page.locator("#main").first.screenshot(animations="disabled", caret="hide", mask=masks,
+                                                         mask_color="#888888", scale="css")
     finally:
         page.set_viewport_size(bh.VIEWPORT)
     reference = bh.REFERENCE_DIR / "worked-example-vc-c.png"
@@ -224,3 +229,47 @@ def test_screenshot_worked_example_matches_reference(ftt):
                     f"(size match: {diff.size_matches}); kept test-artifacts/screenshot-worked-example.*.png",
                     pytrace=False)
     assert not math.isnan(diff.fraction)
+
+
+def timed_design_change(ftt, n: str) -> float:
+    """Seconds from typing n to every design view having drawn it. Not ftt.change(): its final
+    "quiet" wait would last as long as a running search's progress messages do."""
+    page = ftt.page
+    rev = ftt.status()["revision"]
+    t0 = time.perf_counter()
+    bh.fill_entry(page, "ctl-n-entry", n)
+    page.wait_for_function(
+        """(r0) => { const el = window.__stmDeepQuery('.app-status-inner');
+                     return el && Number(el.dataset.revision) > r0 && el.dataset.busy === 'false'; }""",
+        arg=rev, timeout=60_000, polling=25)
+    return time.perf_counter() - t0
+
+
+def test_long_search_keeps_the_page_responsive(ftt):
+    """A search runs in a worker thread: a design change is drawn while it is still running."""
+    page = ftt.page
+    open_tab(page, "search")
+    bh.fill_entry(page, "ctl-search-max-stages", "24")
+    bh.fill_entry(page, "ctl-search-n-masses", "250")  # 6 000 designs: ~5 s of numpy work alone
+    bh.wait_for_quiet(page, quiet_ms=300)
+    idle = min(timed_design_change(ftt, "7"), timed_design_change(ftt, "6"))  # the same change, no search
+    try:
+        runs = ftt_status(page)["searchRuns"]
+        page.locator(".btn-run-search button").first.click()
+        wait_ftt(page, "d.searchState === 'running'")
+        page.locator(".search-progress progress").first.wait_for(state="visible", timeout=5_000)
+        seconds = timed_design_change(ftt, "5")
+        still_running = ftt_status(page)["searchState"] == "running"
+        assert bh.design_line(page)["n"] == 5
+        assert still_running, "the search finished before the design change was drawn: make it bigger"
+        # The search's child process takes one of the two cores, and its progress messages share the
+        # websocket: allow 2× the idle time plus 1.5 s. A search on the event loop (or in a thread
+        # holding the GIL) delays the change by the search's length, > 5 s here.
+        print(f"design change: {idle:.2f} s idle, {seconds:.2f} s during the search")
+        assert seconds < 2 * idle + 1.5, f"a design change took {seconds:.1f} s while the search ran ({idle:.1f} s idle)"
+        wait_ftt(page, "Number(d.searchRuns) > arg && d.searchState === 'done'", runs, timeout_ms=120_000)
+        assert len(ftt.source("search-points-src")["mass"]) == 24 * 250
+    finally:
+        bh.fill_entry(page, "ctl-search-max-stages", "8")
+        bh.fill_entry(page, "ctl-search-n-masses", "60")
+        bh.wait_for_quiet(page, quiet_ms=300)
