@@ -14,7 +14,7 @@ import numpy as np
 from . import validation as _v
 from .errors import StackValueError
 from .stack import Stack
-from .transmissibility import TWO_PI, _check_stack, stage_ratios, top_stage_db_grid
+from .transmissibility import TWO_PI, _check_stack, _top_inverse_identical_elements, stage_ratios, top_stage_db_grid
 
 
 def surface_db(stack: Stack, stiffness, freq_hz) -> np.ndarray:
@@ -63,63 +63,104 @@ def responses_for_n(n_values, mass, stiffness, damping, freq_hz, loss_factor=0.0
 # -- main peak --------------------------------------------------------------------------
 
 #: Search grid of the main-peak finder, relative to each design's undamped first and
-#: last natural frequencies: from f_1/1000 to 30·f_n, 300 points per decade.
-_PEAK_SPAN_LOW = 1e-3
-_PEAK_SPAN_HIGH = 30.0
-_PEAK_POINTS_PER_DECADE = 300
-_GOLDEN_ITERATIONS = 60  # bracket shrinks by 0.618^60 ≈ 3e-13: at the float64 limit of log f
+#: last natural frequencies: from f_1/30 to 3·f_n at 200 points per decade, widened
+#: down to f_1/10⁴ for the rows whose maximum sits at the lower edge (heavy damping
+#: moves a viscous peak below f_1 as ζ^(−1/2)). Above 3·f_n the response only falls.
+_PEAK_SPAN_LOW = 1.0 / 30.0
+_PEAK_SPAN_LOW_WIDE = 1e-4
+_PEAK_SPAN_HIGH = 3.0
+_PEAK_POINTS_PER_DECADE = 200
+#: The bracket is two grid steps (0.023 in ln f); 0.618^45 of it is 9e-12 relative in f.
+_GOLDEN_ITERATIONS = 45
 
 
 def _top_db_points(stack: Stack, freq_hz: np.ndarray, stiffness: np.ndarray | None) -> np.ndarray:
-    """dB of the top stage at arbitrary (broadcast) points; stiffness overrides every K_i."""
-    omega = TWO_PI * freq_hz
-    shape = (stack.n,) + (1,) * freq_hz.ndim
+    """dB of the top stage at arbitrary (broadcast) points; ``stiffness`` overrides every K_i.
+
+    Uses the division-free continuant when every element is alike (always the case in
+    a K sweep whose dampings and loss factors are uniform), the continued fraction otherwise.
+    """
+    omega = TWO_PI * np.asarray(freq_hz, dtype=float)
+    c, eta = stack.dampings, stack.loss_factors
+    alike = bool(np.all(c == c[0]) and np.all(eta == eta[0]))
+    if alike and (stiffness is not None or np.all(stack.stiffnesses == stack.stiffnesses[0])):
+        k = stack.stiffnesses[0] if stiffness is None else stiffness
+        z = k * (1 + 1j * eta[0]) + 1j * c[0] * omega
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            phi = _top_inverse_identical_elements(stack.masses, stack.masses[-1] * omega * omega / z)
+            db = -20.0 * np.log10(np.abs(phi))
+        if np.all(np.isfinite(db)):
+            return db
+        bad = ~np.isfinite(db)
+        db[bad] = _top_db_general_points(stack, omega[bad] if omega.shape == db.shape else np.broadcast_to(omega, db.shape)[bad],
+                                         None if stiffness is None else np.broadcast_to(stiffness, db.shape)[bad])
+        return db
+    shape = np.broadcast_shapes(omega.shape, np.shape(stiffness) if stiffness is not None else ())
+    return _top_db_general_points(stack, np.broadcast_to(omega, shape), None if stiffness is None else np.broadcast_to(stiffness, shape))
+
+
+def _top_db_general_points(stack: Stack, omega: np.ndarray, stiffness: np.ndarray | None) -> np.ndarray:
+    shape = (stack.n,) + (1,) * omega.ndim
     eta = stack.loss_factors.reshape(shape)
     c = stack.dampings.reshape(shape)
     k = stack.stiffnesses.reshape(shape) if stiffness is None else stiffness[None, ...]
     z = k * (1 + 1j * eta) + 1j * omega[None, ...] * c
-    return 20.0 * np.log10(np.abs(stage_ratios(stack.masses, z, omega * omega))).sum(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        db = 20.0 * np.log10(np.abs(stage_ratios(stack.masses, z, omega * omega))).sum(axis=0)
+    return np.where(np.isnan(db), np.inf, db)
+
+
+def _grid_brackets(stack, f1, fn, scale, k, rel_low):
+    """Coarse log grid per row: the bracket [ln f_{i−1}, ln f_{i+1}] around each row's maximum."""
+    lo, hi = f1 * rel_low, fn * _PEAK_SPAN_HIGH
+    points = int(np.ceil(np.log10(hi / lo) * _PEAK_POINTS_PER_DECADE)) + 1
+    grid = np.logspace(np.log10(lo), np.log10(hi), points)[None, :] * scale
+    db = _top_db_points(stack, grid, None if k is None else k[:, None])
+    rows = np.arange(grid.shape[0])
+    i = np.argmax(db, axis=1)
+    ok = (i < points - 1) & (db[rows, i] > 0.0)
+    ic = np.clip(i, 1, points - 2)
+    return np.log(grid[rows, ic - 1]), np.log(grid[rows, ic + 1]), i == 0, ok
 
 
 def _peaks(stack: Stack, stiffness: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised main-peak search: rows = stiffness values (or the stack itself)."""
     from .modes import natural_frequencies
 
-    fn = natural_frequencies(stack if stiffness is None else stack.with_stiffness(1.0))
-    k = None if stiffness is None else stiffness[:, None]
-    scale = 1.0 if stiffness is None else np.sqrt(stiffness)[:, None]  # f ∝ √K when every K_i = K
-    lo, hi = fn[0] * _PEAK_SPAN_LOW, fn[-1] * _PEAK_SPAN_HIGH
-    points = int(np.ceil(np.log10(hi / lo) * _PEAK_POINTS_PER_DECADE)) + 1
-    grid = np.logspace(np.log10(lo), np.log10(hi), points)[None, :] * np.atleast_2d(scale)
-    db = _top_db_points(stack, grid, k)
-    rows = np.arange(grid.shape[0])
-    i = np.argmax(db, axis=1)
-    interior = (i > 0) & (i < points - 1) & (db[rows, i] > 0.0)
-    ic = np.clip(i, 1, points - 2)
-    a = np.log(grid[rows, ic - 1])
-    b = np.log(grid[rows, ic + 1])
-    kk = None if k is None else k[:, 0]
-    # golden-section maximisation of dB over log f inside each row's bracket
+    fn_all = natural_frequencies(stack if stiffness is None else stack.with_stiffness(1.0))
+    f1, fn = fn_all[0], fn_all[-1]
+    rows = 1 if stiffness is None else stiffness.size
+    scale = np.ones((1, 1)) if stiffness is None else np.sqrt(stiffness)[:, None]  # f ∝ √K when every K_i = K
+    a, b, at_edge, ok = _grid_brackets(stack, f1, fn, scale, stiffness, _PEAK_SPAN_LOW)
+    interior = ok & ~at_edge
+    if np.any(at_edge):
+        sub = np.nonzero(at_edge)[0]
+        a2, b2, edge2, ok2 = _grid_brackets(
+            stack, f1, fn, scale[sub] if stiffness is not None else scale, None if stiffness is None else stiffness[sub],
+            _PEAK_SPAN_LOW_WIDE,
+        )
+        a[sub], b[sub] = a2, b2
+        interior[sub] = ok2 & ~edge2
+    kk = None if stiffness is None else stiffness
+    # golden-section maximisation of dB over ln f inside each row's bracket
     g = (np.sqrt(5.0) - 1.0) / 2.0
     x1 = b - g * (b - a)
     x2 = a + g * (b - a)
-    f1 = _top_db_points(stack, np.exp(x1), kk)
-    f2 = _top_db_points(stack, np.exp(x2), kk)
+    f1v = _top_db_points(stack, np.exp(x1), kk)
+    f2v = _top_db_points(stack, np.exp(x2), kk)
     for _ in range(_GOLDEN_ITERATIONS):
-        left = f1 > f2  # the maximum lies in [a, x2]: drop (x2, b]; else drop [a, x1)
+        left = f1v > f2v  # the maximum lies in [a, x2]: drop (x2, b]; else drop [a, x1)
         b = np.where(left, x2, b)
         a = np.where(left, a, x1)
         x1_new = np.where(left, b - g * (b - a), x2)
         x2_new = np.where(left, x1, a + g * (b - a))
         f_new = _top_db_points(stack, np.exp(np.where(left, x1_new, x2_new)), kk)
-        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
+        f1v, f2v = np.where(left, f_new, f2v), np.where(left, f1v, f_new)
         x1, x2 = x1_new, x2_new
-    x = 0.5 * (a + b)
-    f_peak = np.exp(x)
+    f_peak = np.exp(0.5 * (a + b))
     gain = _top_db_points(stack, f_peak, kk)
-    f_peak = np.where(interior, f_peak, np.nan)
-    gain = np.where(interior, gain, np.nan)
-    return f_peak, gain
+    assert f_peak.shape == (rows,)
+    return np.where(interior, f_peak, np.nan), np.where(interior, gain, np.nan)
 
 
 def main_peak(stack: Stack) -> tuple[float, float]:
@@ -156,7 +197,7 @@ def main_peak_frequencies(stack: Stack, stiffness) -> np.ndarray:
         from .modes import natural_frequencies
 
         return natural_frequencies(stack.with_stiffness(1.0))[0] * np.sqrt(k)
-    _v.check_grid_size("stiffness × peak-search grid", k.size * 3000)
+    _v.check_grid_size("stiffness × peak-search grid", k.size * 2000)
     return _peaks(stack, k)[0]
 
 
