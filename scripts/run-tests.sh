@@ -2,7 +2,8 @@
 # Sets up everything the test suite needs on a fresh Debian/Ubuntu machine, then runs
 # every test (solver, dashboard state, browser, screenshots, deployment).
 #   * Debian packages: chromium (browser tests), nginx and openssl (deployment tests)
-#   * a virtual environment .venv with the project and its [app,test] extras
+#   * a virtual environment .venv with the project and its [app,test] extras,
+#     constrained to the versions locked in deploy/requirements-lock.txt
 # Extra arguments go to pytest, e.g.  bash scripts/run-tests.sh tests/vis_core -q
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,7 +25,9 @@ if [ ! -x .venv/bin/python ]; then
   "$python_bin" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q -e ".[app,test]"
+# -c: the dashboard's packages at the versions locked for the Docker image
+# (deploy/requirements-lock.txt), so tests run what the lab server runs.
+.venv/bin/python -m pip install -q -c deploy/requirements-lock.txt -e ".[app,test]"
 
 export STM_VIS_CHROMIUM="${STM_VIS_CHROMIUM:-/usr/bin/chromium}"
 exec .venv/bin/python -m pytest "$@"
