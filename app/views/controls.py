@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pandas as pd
 import panel as pn
+from bokeh.core.property.descriptors import UnsetValueError
 from bokeh.models import CustomJSTickFormatter
 
 import vis_core as vc
@@ -63,6 +64,36 @@ def table_frame(state) -> pd.DataFrame:
     failing inside pandas' float assignment first."""
     df = pd.DataFrame(state.table_rows())
     return df.astype({c: object for c in st.TABLE_COLUMNS})
+
+
+def push_throttled(widget) -> None:
+    """Make the browser's ``value_throttled`` equal the widget's server-side ``value``.
+
+    Panel never sends ``value_throttled`` to the browser (panel/widgets/slider.py and input.py
+    drop it from the message), and with ``pn.config.throttled`` only ``value_throttled`` changes
+    reach the server. After the server moves a widget (a preset, a refusal), the browser's
+    ``value_throttled`` is stale, and typing or releasing at that stale value is no change:
+    the input is silently lost. We set the Bokeh property ourselves and mark it in Panel's
+    echo bookkeeping (``_changing``) so Panel does not take it for a browser event.
+    """
+    value = widget.value
+    if value is None:
+        return
+    if isinstance(value, tuple):
+        value = tuple(value)
+    for ref, (model, _parent) in list(widget._models.items()):
+        if "value_throttled" not in model.properties():
+            continue
+        try:
+            current = model.value_throttled
+        except UnsetValueError:  # never released yet
+            current = None
+        if isinstance(current, list):
+            current = tuple(current)
+        if current == value:
+            continue
+        widget._changing.setdefault(ref, []).append("value_throttled")
+        model.set_from_json("value_throttled", list(value) if isinstance(value, tuple) else value)  # readonly in Bokeh
 
 
 def _csv_numbers(values) -> str:
@@ -256,6 +287,8 @@ class ControlsView:
                 changed = {k: v for k, v in values.items() if getattr(widget, k) != v}
                 if changed:
                     widget.param.update(**changed)
+                if "value_throttled" in widget.param:
+                    push_throttled(widget)
             table = table_frame(s)
             if per_stage and not table.equals(self.table.value):
                 self.table.value = table

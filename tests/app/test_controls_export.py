@@ -216,3 +216,25 @@ def test_every_stage_and_top_only_buttons(dash):
     assert dash.bode.stage_src.data["label"] == ["stage 1", "stage 2", "stage 3", "stage 4"]
     dash.controls.top_only.clicks += 1
     assert dash.state.stages == [] and dash.bode.stage_src.data["label"] == []
+
+
+def test_server_moves_reach_the_browser_throttled_value(dash):
+    # Panel never sends value_throttled to the browser; after a preset the browser kept the
+    # value typed before it, and typing that value again was silently lost (browser test
+    # test_entry_accepts_a_value_typed_before_a_preset). The controls now push it.
+    import panel as pn
+    from bokeh.document import Document
+
+    doc = Document()
+    doc.add_root(dash.controls.panel().get_root(doc))
+    n_model = next(iter(dash.controls.n_entry._models.values()))[0]
+    k_model = next(iter(dash.controls.k._models.values()))[0]
+    with pn.config.set(throttled=True):  # as app/main.py serves it
+        n_model.set_from_json("value_throttled", 9)  # what the browser sends on Enter
+        k_model.set_from_json("value_throttled", 3.0)  # a slider release
+        assert dash.state.n == 9 and dash.state.stiffness == pytest.approx(1e3, rel=1e-12)  # 10**3.0
+        dash.controls.preset.value = "fig4a"
+    assert dash.state.n == 6
+    assert n_model.value == 6 and n_model.value_throttled == 6
+    assert k_model.value_throttled == pytest.approx(np.log10(8.1e4), abs=1e-9)  # slider over log10 K
+    assert dash.state.preset == "fig4a"  # pushing the value was not taken for user input
