@@ -125,9 +125,16 @@ class Dashboard:
             self._refresh_peaks()
 
     def _refresh_fast(self) -> None:
+        try:
+            # Widgets are mirrored outside hold(): in a held (combined) message the pushed
+            # value_throttled (see controls.push_throttled) did not reach the browser, and the
+            # user's next entry of the pre-preset value was lost (checked in Chromium).
+            self.controls.sync()
+        except Exception as exc:  # noqa: BLE001
+            log.exception("widget sync failed")
+            report(self.state, exc, "updating the controls")
         with hold(self._doc):
             try:
-                self.controls.sync()
                 self.bode.update(self.state)
                 self.status.mark("bode")
                 self.keys.update(self.state)
