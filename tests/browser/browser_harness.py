@@ -489,6 +489,14 @@ FREEZE_CSS = """
 """
 
 
+def scroll_to_top(page) -> None:
+    """Scroll the window and every scrolled container (the template's main area) to the top."""
+    page.evaluate(
+        """() => { window.scrollTo(0, 0);
+                   document.querySelectorAll('*').forEach((el) => { if (el.scrollTop) el.scrollTop = 0; }); }"""
+    )
+
+
 def settle_for_screenshot(page) -> None:
     """Park the mouse, remove focus and motion, wait for fonts, quiet and two frames."""
     page.mouse.move(0, 0)
@@ -636,7 +644,7 @@ def reset_to_preset(page, case_id: str) -> None:
         wait_for_revision(page, lambda: choose_preset(page, "custom"))
     if current_preset(page) != case_id:
         wait_for_revision(page, lambda: choose_preset(page, case_id))
-    page.evaluate("() => window.scrollTo(0, 0)")
+    scroll_to_top(page)
 
 
 def show_preset(page, case_id: str) -> None:
@@ -661,7 +669,7 @@ def capture(page, *, viewport: dict | None = None, full_page: bool = True, masks
         # Bokeh and plotly re-lay out on resize; plotly's afterplot marks "quiet" too.
         page.wait_for_timeout(300)
     try:
-        page.evaluate("() => window.scrollTo(0, 0)")
+        scroll_to_top(page)
         settle_for_screenshot(page)
         mask = [page.locator(m) for m in masks if page.locator(m).count()]
         return page.screenshot(full_page=full_page, animations="disabled", caret="hide",

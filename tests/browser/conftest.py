@@ -181,7 +181,7 @@ def dashboard(shared_dashboard, browser, dashboard_server, request):
     if dash.page.evaluate("() => window.__stmResetRevision") != bh.status(dash.page)["revision"]:
         bh.reset_to_preset(dash.page, BASE_PRESET)
         dash.page.evaluate("(r) => { window.__stmResetRevision = r; }", bh.status(dash.page)["revision"])
-    dash.page.evaluate("() => window.scrollTo(0, 0)")
+    bh.scroll_to_top(dash.page)
     dash.allow_console_errors = False
     dash.errors_seen = len(dash.console.errors())
     yield dash

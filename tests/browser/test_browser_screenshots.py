@@ -23,16 +23,17 @@ CASES = ("fig2", "fig4b", "fig6")
 
 # Tolerance.  PIXEL_THRESHOLD is pixelmatch's per-pixel YIQ colour distance (0..1) below which two
 # pixels count as equal; 0.1 is pixelmatch's default and absorbs the sub-visible colour rounding of
-# font antialiasing and of Skia's/SwiftShader's rasterisers, and pixelmatch also ignores pixels it
-# classifies as antialiasing.  MAX_DIFF_FRACTION bounds the pixels that may still differ: the
-# 3D surface is drawn by WebGL on SwiftShader (CPU), whose triangle edges and depth ties are not
-# bit-identical between runs and machines (measured here: see MEASURED_NOISE), and text may reflow
-# by a pixel on another machine's fonts.  0.2 % of a 1400x900 page is 2 520 pixels: a moved curve,
-# a changed axis range or a missing plot differs by far more (tens of thousands of pixels), while
-# one changed digit of a key number (~100 px) may pass — the numbers are asserted by the other tests.
+# font antialiasing and of Skia's and SwiftShader's rasterisers (pixelmatch also skips pixels it
+# classifies as antialiasing).  MAX_DIFF_FRACTION bounds the pixels that may still differ.
+# Measured on this machine (fresh sessions, presets in another order than the references were
+# made): 0 differing pixels at threshold 0.1 and <= 3 at threshold 0 -- the 3D surface is drawn
+# by WebGL on SwiftShader (CPU), whose triangle edges are not guaranteed bit-identical, and text
+# may land a pixel off under another machine's font hinting.  0.1 % of 1400x1700 is 2 380 pixels:
+# a moved curve, a changed axis range, a re-laid-out card or a missing plot differs by far more
+# (leaving a preset hides "The paper says": 9 % of the pixels), while one changed digit of a key
+# number (~150 px) may pass -- the numbers are asserted exactly by the other tests.
 PIXEL_THRESHOLD = 0.1
-MAX_DIFF_FRACTION = 0.002
-MEASURED_NOISE = "to be measured"
+MAX_DIFF_FRACTION = 0.001
 
 UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
 
