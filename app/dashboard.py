@@ -78,8 +78,13 @@ class Dashboard:
             s.param.watch(self._on_error, ["error", "error_count"]),
         ]
         self._refresh_fast()
-        self._refresh_surface()
-        self._refresh_peaks()
+        if self._doc is None:
+            self._refresh_surface()
+            self._refresh_peaks()
+        else:
+            # First paint with the Bode view and key numbers only; the surface, map and peak
+            # trend follow once the page is up (data-busy stays "true" until they have).
+            pn.state.onload(self._after_first_paint)
 
     # -- updates ------------------------------------------------------------------------
     def _pick_k(self, k: float) -> None:
@@ -101,6 +106,11 @@ class Dashboard:
             self._slow_pending = True
             self._mark_loading()
             self._doc.add_timeout_callback(self._surface_tick, SURFACE_DELAY_MS)
+
+    def _after_first_paint(self) -> None:
+        if self._doc is not None and not self._slow_pending:
+            self._slow_pending = True
+            self._doc.add_next_tick_callback(self._surface_tick)
 
     def _mark_loading(self) -> None:
         if self._seconds["surface"] > SLOW_S:

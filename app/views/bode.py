@@ -118,8 +118,8 @@ class BodeView:
 
         # Markers: target line, isolation frequency, natural frequencies, main peak.
         self.target_span = Span(location=state.target_db, dimension="width", line_color="#c62828", line_dash="dashed", line_width=1.5)
-        self.target_label = Label(x=lo, y=state.target_db, text="", text_font_size="9pt", text_color="#c62828",
-                                  x_offset=4, y_offset=3)
+        self.target_label = Label(x=hi, y=state.target_db, text="", text_font_size="9pt", text_color="#c62828",
+                                  x_offset=-4, y_offset=3, text_align="right")  # right end: clear of the legend
         self.iso_span = Span(location=lo, dimension="height", line_color="#2e7d32", line_dash="dashed", line_width=1.5, visible=False)
         self.iso_label = Label(x=lo, y=state.target_db, text="", text_font_size="9pt", text_color="#2e7d32",
                                x_offset=5, y_offset=4, visible=False)  # at the target crossing
@@ -185,7 +185,7 @@ class BodeView:
     def _update_markers(self, state, lo, hi) -> None:
         keys = results.key_numbers(state.stack, state.target_db)
         self.target_span.location = state.target_db
-        self.target_label.update(x=lo, y=state.target_db, text=f"target {state.target_db:g} dB")
+        self.target_label.update(x=hi, y=state.target_db, text=f"target {state.target_db:g} dB")
         iso = keys.isolation_hz
         shown = math.isfinite(iso) and lo <= iso <= hi
         for span in (self.iso_span, self.phase_iso_span):

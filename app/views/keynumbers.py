@@ -24,7 +24,9 @@ CSS = """
 .kp table { border-collapse: collapse; width: 100%; }
 .kp th, .kp td { text-align: left; padding: 2px 6px; border-bottom: 1px solid #eaeef2; vertical-align: top; }
 .kp .yes { color: #1a7f37; font-weight: 600; } .kp .no { color: #cf222e; font-weight: 600; }
-.kp .note { color: #57606a; font-size: 11px; }
+.kp .note { color: #57606a; font-size: 11px; display: block; max-width: 640px; white-space: nowrap;
+            overflow: hidden; text-overflow: ellipsis; }
+.kp td { white-space: nowrap; }
 """
 
 
@@ -50,6 +52,16 @@ def key_values(state) -> dict:
     }
 
 
+def _tolerance(claim) -> str:
+    """' (±15 %)' / ' (±5 Hz)': how closely the paper states the value, as used for 'agrees'."""
+    parts = []
+    if claim.tolerance_rel is not None:
+        parts.append(f"±{100 * claim.tolerance_rel:g} %")
+    if claim.tolerance_abs is not None:
+        parts.append(f"±{claim.tolerance_abs:g} {claim.unit}".strip())
+    return f" ({' or '.join(parts)})" if parts else ""
+
+
 def _value(x, unit: str) -> str:
     if x is None:
         return "—"
@@ -60,7 +72,7 @@ class KeyNumbersView:
     def __init__(self, state):
         self.numbers = pn.pane.HTML("", css_classes=["key-numbers"], stylesheets=[CSS], sizing_mode="stretch_width", margin=(4, 8))
         self.paper = pn.pane.HTML("", css_classes=["key-paper"], stylesheets=[CSS], sizing_mode="stretch_width",
-                                  visible=False, max_height=120, styles={"overflow-y": "auto"}, margin=(0, 8, 4, 8))
+                                  visible=False, max_height=140, styles={"overflow-y": "auto"}, margin=(0, 8, 4, 8))
         self.drawn: dict | None = None
 
     def update(self, state) -> None:
@@ -88,12 +100,16 @@ class KeyNumbersView:
         rows = []
         for r in results.evaluated_claims(case.id):
             c = r.claim
-            mark = {True: '<span class="yes">agrees</span>', False: '<span class="no">differs</span>', None: ""}[r.agrees]
+            tol = _tolerance(c)
+            tip = html.escape(c.tolerance_reason or "", quote=True)
+            mark = {True: f'<span class="yes" title="{tip}">agrees{tol}</span>',
+                    False: f'<span class="no" title="{tip}">differs{tol}</span>', None: ""}[r.agrees]
             paper = "" if c.paper_value is None else _value(c.paper_value, c.unit)
             rows.append(
                 f"<tr><td>{html.escape(c.quantity)}</td><td>{html.escape(paper)}</td>"
                 f"<td>{html.escape(_value(r.ours, c.unit) if r.ours is not None else '')}</td><td>{mark}</td>"
-                f'<td><span class="note">{html.escape(c.note or c.quote)}</span></td></tr>'
+                f'<td><span class="note" title="{html.escape(c.note or c.quote, quote=True)}">'
+                f'{html.escape(c.note or c.quote)}</span></td></tr>'
             )
         self.paper.object = (
             f'<div class="kp"><b>The paper says</b> ({html.escape(case.figure)}: {html.escape(case.title)})'

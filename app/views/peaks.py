@@ -49,7 +49,7 @@ def current_table(trend) -> pd.DataFrame:
     for i, (c, fit) in enumerate(zip(trend.dampings, trend.fits)):
         if fit is None:
             rows.append({"line": ROMAN[i], "C [N·s/m]": f"{c:g}", "a [Hz·(N/m)^-b]": "no peak", "b": "", "R²": "",
-                         "equivalent mass [kg]": "", "peaks fitted": int(np.isfinite(trend.peak_frequencies_hz[i]).sum())})
+                         "M_eq [kg]": "", "peaks": int(np.isfinite(trend.peak_frequencies_hz[i]).sum())})
             continue
         rows.append({
             "line": ROMAN[i],
@@ -57,8 +57,8 @@ def current_table(trend) -> pd.DataFrame:
             "a [Hz·(N/m)^-b]": f"{fit.a:.4g}",
             "b": f"{fit.b:.4f}",
             "R²": f"{fit.r_squared:.4f}",
-            "equivalent mass [kg]": f"{fit.equivalent_mass_kg:.3g}",
-            "peaks fitted": int(fit.n_points),
+            "M_eq [kg]": f"{fit.equivalent_mass_kg:.3g}",
+            "peaks": int(fit.n_points),
         })
     return pd.DataFrame(rows)
 
@@ -68,7 +68,7 @@ class PeaksView:
         self.fig = figure(
             name="peaks-fig", css_classes=["plot-peaks-fig"], x_axis_type="log", y_axis_type="log", height=430, sizing_mode="stretch_width",
             x_axis_label="K [N/m]", y_axis_label="main-peak frequency f_M [Hz]",
-            title="Main peak vs K, current n and M (lines: f = a·K^b)",
+            title="Main peak vs K (current n, M)",
             tools="pan,wheel_zoom,box_zoom,reset,save", min_border_left=70,
         )
         self.fig.toolbar.logo = None

@@ -71,14 +71,14 @@ class SurfaceView:
             ],
             "layout": {
                 "uirevision": "stm-vis-surface",  # constant: keeps the camera across updates
-                "margin": {"l": 0, "r": 0, "t": 30, "b": 0},
-                "title": {"text": "Top stage over K and f (Fig. 4)", "font": {"size": 13}},
+                "margin": {"l": 10, "r": 0, "t": 0, "b": 0},
                 "scene": {
                     "xaxis": {"title": {"text": "K [N/m]"}, "type": "log"},
                     "yaxis": {"title": {"text": "f [Hz]"}, "type": "log"},
                     "zaxis": {"title": {"text": "dB"}},
-                    "camera": {"eye": {"x": 1.6, "y": -1.6, "z": 0.9}},
-                    "aspectmode": "manual", "aspectratio": {"x": 1, "y": 1.3, "z": 0.7},
+                    "camera": {"eye": {"x": 1.45, "y": -1.45, "z": 0.75}, "center": {"x": 0, "y": 0, "z": -0.12}},
+                    "aspectmode": "manual", "aspectratio": {"x": 1, "y": 1.25, "z": 0.75},
+                    "domain": {"x": [0.04, 1.0], "y": [0.0, 1.0]},
                 },
                 "autosize": True,
             },
