@@ -13,7 +13,6 @@ import numpy as np
 import panel as pn
 
 from app.safety import safe
-from app.views import report
 from app.views.bode import curves_for
 from app.views.peaks import trend_for
 from app.views.surface import surface_data
@@ -87,9 +86,6 @@ class ExportView:
         self.design = pn.widgets.FileDownload(callback=safe(s, lambda: io.StringIO(s.to_json()), "the export"),
                                               filename="stm-vis-design.json", label="Design (JSON)",
                                               css_classes=["dl-design-json"], **common)
-        self.report = pn.widgets.FileDownload(
-            callback=safe(s, lambda: io.BytesIO(report.report_png(s)), "the report"), filename="stm-vis-report.png",
-            label="Report (PNG)", css_classes=["dl-report-png"], visible=report.available(), **common)
         self.upload = pn.widgets.FileInput(accept=".json,application/json", css_classes=["upload-design-json"],
                                            sizing_mode="stretch_width", margin=(2, 8), multiple=False)
         self.upload.param.watch(safe(s, self._on_upload, "loading the design file"), "value")
@@ -102,10 +98,11 @@ class ExportView:
 
     def panel(self) -> pn.Column:
         return pn.Column(
-            self.curves, self.surface, self.peaks, self.design, self.report,
+            self.curves, self.surface, self.peaks, self.design,
             pn.pane.HTML("<span style='font-size:12px'>Load a design (JSON):</span>", margin=(4, 8, 0, 8)),
             self.upload,
-            pn.pane.HTML("<span style='font-size:11px;color:#57606a'>PNG of a single plot: its toolbar save tool. "
+            pn.pane.HTML("<span style='font-size:11px;color:#57606a'>PNG of a plot: the save tool in its toolbar "
+                         "(the camera icon on the 3D surface). "
                          "The page URL carries the design: copy it to share the view.</span>", margin=(0, 8)),
             sizing_mode="stretch_width",
         )

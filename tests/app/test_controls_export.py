@@ -182,18 +182,6 @@ def test_app_is_imported_from_the_repository_not_site_packages():
     assert Path(app.__file__).resolve().parent == REPO / "app"
 
 
-def test_report_png_is_a_readable_image(dash):
-    pytest.importorskip("matplotlib")  # optional: the button is hidden without it
-    from PIL import Image
-
-    from app.views import report
-
-    assert dash.export.report.visible
-    png = report.report_png(dash.state, dpi=60)
-    img = Image.open(io.BytesIO(png))
-    assert img.format == "PNG" and img.size == (13 * 60, int(9.5 * 60))
-
-
 @pytest.mark.parametrize("typed", ["", "abc", "-1"])
 def test_an_emptied_or_text_cell_reaches_the_validation(dash, typed):
     # Panel writes the browser's edit into the DataFrame before on_edit runs; with float
