@@ -20,10 +20,11 @@ import math
 import param
 
 import vis_core as vc
+from app import limits
 from app.state import DesignValueError, _fmt, _is_real, _show
 
-#: Largest floor file accepted [bytes] (vis_core's default: a 50 000-row spectrum is < 2 MB).
-MAX_FLOOR_FILE_BYTES = 2_000_000
+#: Largest floor file accepted [bytes]: the server-wide upload limit (app/limits.py).
+MAX_FLOOR_FILE_BYTES = limits.MAX_UPLOAD_BYTES  # STM_VIS_MAX_UPLOAD_BYTES
 #: File names are shown cut to this many characters (plain text).
 MAX_NAME_CHARS = 80
 

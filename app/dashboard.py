@@ -4,8 +4,14 @@ Update order after an accepted change (``state.revision`` advances):
 
 1. at once, in one message (``hold``): widgets mirror the state, Bode view, key numbers;
 2. SURFACE_DELAY_MS later, in one message: 3D surface and map;
-3. on the tick after that: the main-peak ridge on the map and the peak trend (one peak
-   search per K: the slow part, ~1.5 s at n = 30).
+3. then: the main-peak ridge on the map and the peak trend (one peak search per K).
+
+Steps 2 and 3 compute off the event loop: their vis_core sweeps run in a shared thread
+pool (warming app.results' caches), and only the cheap model updates run on the loop.
+Bokeh serves every session of a process from one loop, so this keeps one user's heavy
+design from freezing everybody else's sliders (issue #5 §3; tests/deploy/test_event_loop.py).
+If the design changes while a sweep runs, the newest design is computed before anything is
+drawn, so work never queues behind a drag.
 
 Each step runs after the previous step's message has gone out, so the Bode redraw never
 waits for the surface, nor the surface for the peak trend. A loading indicator is put on
@@ -15,10 +21,13 @@ does not flash it.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import panel as pn
+from bokeh.document import without_document_lock
 from panel.io import hold
 from panel.io.state import set_curdoc
 
@@ -32,10 +41,15 @@ from app.views.keynumbers import KeyNumbersView
 from app.views.messages import MessagesView
 from app.views.peaks import PeaksView
 from app.views.status import StatusView
-from app.views.surface import SurfaceView
+from app.views.surface import SurfaceView, ridge_data, surface_data
+from app.views.peaks import trend_for
 from app.views.floor_to_tip import add_tabs  # issue 4: floor-to-tip tabs
 
 log = logging.getLogger("stm_vis.app")
+
+#: Shared by every session of the process: the sweeps are numpy code, and two workers
+#: match this machine's cores without letting one user's backlog grow unbounded.
+SWEEPS = ThreadPoolExecutor(max_workers=2, thread_name_prefix="stm-vis-sweep")
 
 #: A step-2 computation slower than this shows the loading indicator next time [s].
 SLOW_S = 0.3
@@ -105,12 +119,65 @@ class Dashboard:
         elif not self._slow_pending:
             self._slow_pending = True
             self._mark_loading()
-            self._doc.add_timeout_callback(self._surface_tick, SURFACE_DELAY_MS)
+            self._doc.add_next_tick_callback(self._slow_update)
 
     def _after_first_paint(self) -> None:
         if self._doc is not None and not self._slow_pending:
             self._slow_pending = True
-            self._doc.add_next_tick_callback(self._surface_tick)
+            self._doc.add_next_tick_callback(self._slow_update)
+
+    def _prefetch_surface(self) -> None:
+        """Worker thread: compute (and cache) what the surface and map will draw."""
+        surface_data(self.state, with_ridge=False)
+
+    def _prefetch_peaks(self) -> None:
+        """Worker thread: compute (and cache) the ridge and the peak trend."""
+        ridge_data(self.state)
+        trend_for(self.state)
+
+    async def _on_loop(self, draw) -> None:
+        """Run ``draw`` in its own locked tick of this session's document and wait for it."""
+        done = asyncio.get_running_loop().create_future()
+
+        def tick():
+            try:
+                draw()
+            finally:
+                if not done.done():
+                    done.set_result(None)
+
+        doc = self._doc
+        if doc is None:
+            return
+        doc.add_next_tick_callback(tick)
+        await done
+
+    @without_document_lock
+    async def _slow_update(self) -> None:
+        """Steps 2 and 3: sweeps in the pool, drawing on the loop, always for the newest design.
+
+        Runs without the document lock (Bokeh's pattern for slow work), so this session's
+        own slider messages are handled while its sweep runs; every model change happens in
+        a locked tick (:meth:`_on_loop`).
+        """
+        loop = asyncio.get_running_loop()
+        try:
+            await asyncio.sleep(SURFACE_DELAY_MS / 1000.0)
+            while self._doc is not None:
+                revision = self.state.revision
+                for prefetch, draw in ((self._prefetch_surface, self._surface_tick),
+                                       (self._prefetch_peaks, self._peaks_tick)):
+                    try:
+                        await loop.run_in_executor(SWEEPS, prefetch)
+                    except Exception:  # noqa: BLE001 - the draw step reports it to the user
+                        log.debug("prefetch failed; the draw step reports it", exc_info=True)
+                    if self.state.revision != revision:
+                        break  # a newer design arrived: compute that one first
+                    await self._on_loop(draw)
+                if self.state.revision == revision:
+                    return
+        finally:
+            self._slow_pending = False
 
     def _mark_loading(self) -> None:
         if self._seconds["surface"] > SLOW_S:
@@ -119,13 +186,11 @@ class Dashboard:
             self.peaks.plot_pane.loading = True
 
     def _surface_tick(self) -> None:
-        self._slow_pending = False
         doc = self._doc
         if doc is None:  # session closed meanwhile
             return
         with set_curdoc(doc):  # Panel applies model changes at once only for the current doc
             self._refresh_surface()
-        doc.add_next_tick_callback(self._peaks_tick)
 
     def _peaks_tick(self) -> None:
         doc = self._doc

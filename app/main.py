@@ -20,7 +20,9 @@ from app.theme import use_offline_fonts  # noqa: E402
 
 use_offline_fonts()
 
-pn.extension("plotly", "tabulator", throttled=True, notifications=False, design="fast")
+# reconnect=True: after a server restart the page reconnects by itself (Panel ≥ 1.8) and,
+# the session being new, restores the design from the URL (pn.state.location.sync below).
+pn.extension("plotly", "tabulator", throttled=True, notifications=False, design="fast", reconnect=True)
 # Callbacks report their own errors as one sentence (app.safety); anything that still escapes
 # is logged on the server and never shown as a traceback in the page.
 pn.config.exception_handler = lambda exc: logging.getLogger("stm_vis.app").error("unhandled callback error", exc_info=exc)

@@ -26,7 +26,9 @@ import numpy as np
 
 from vis_core import DataFileError
 
-MAX_BYTES = 2_000_000  # a 50 000-sample ring-down at 10 digits per value is ~1.2 MB
+from app import limits
+
+MAX_BYTES = limits.MAX_UPLOAD_BYTES  # STM_VIS_MAX_UPLOAD_BYTES, 1 MiB: a 40 000-sample ring-down
 MAX_ROWS = 200_000
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 

@@ -29,8 +29,9 @@ import numpy as np
 import param
 
 import vis_core as vc
+from app import limits
 
-N_MAX = 30
+N_MAX = limits.MAX_STAGES  # 30 unless STM_VIS_MAX_STAGES lowers it
 MASS_BOUNDS = (1e-4, 1e3)  # [kg] a gram-scale plate to a heavy optical table top
 STIFFNESS_BOUNDS = (1.0, 1e6)  # [N/m] issue 3
 DAMPING_BOUNDS = (0.0, 1e5)  # [N·s/m] 0 (undamped) allowed
@@ -44,7 +45,7 @@ MAX_PINNED = 6  # pinned designs overlaid at once
 BODE_POINTS_PER_DECADE = 400
 BODE_MIN_POINTS, BODE_MAX_POINTS = 400, 4000
 #: Surface grid of issue 3: at least 150 K x 300 f.
-SURFACE_NK, SURFACE_NF = 150, 300
+SURFACE_NK, SURFACE_NF = limits.surface_grid(150, 300)  # within STM_VIS_MAX_GRID_POINTS
 #: Stiffness points of the peak-trend view (Fig. 5 has about ten per line).
 TREND_NK = 41
 DEFAULT_TREND_DAMPINGS = (1.0, 10.0, 100.0)  # Fig. 5's lines I, II, III [N·s/m]
@@ -550,6 +551,10 @@ class DesignState(param.Parameterized):
 
     def load_json(self, text, source: str = "design file") -> bool:
         """Load a design saved by :meth:`to_json`; all or nothing."""
+        size = len(text) if isinstance(text, (bytes, bytearray, str)) else 0
+        if size > limits.MAX_UPLOAD_BYTES:
+            self._refuse(f"{source} is {size} bytes; designs up to {limits.MAX_UPLOAD_BYTES} bytes are accepted.")
+            return False
         try:
             if isinstance(text, (bytes, bytearray)):
                 text = text.decode("utf-8")

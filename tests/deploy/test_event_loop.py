@@ -55,13 +55,15 @@ _fresh_mass = itertools.count(1)
 
 
 async def heavy_design(session):
-    """n = 30 with a mass never used before: every view recomputes (no pn.cache hit)."""
+    """n = 30, then fresh masses never used before: every view recomputes (no cache hit)."""
     n = session.find("Slider", css_class="ctl-n")
     mass = session.find("Slider", css_class="ctl-mass")
     top = n["attributes"]["end"]
     await session.change(n["id"], {"value": top, "value_throttled": top}, timeout=60)
     lo, hi = mass["attributes"]["start"], mass["attributes"]["end"]
-    for _ in range(2):
+    # several fresh designs in a row: since the sweeps got fast (vis_core's peak search is
+    # ~20 ms at n = 30) one design no longer keeps a session busy for a second
+    for _ in range(6):
         value = lo + (hi - lo) * (0.2 + 0.6 * (next(_fresh_mass) * 0.618034 % 1))
         await session.change(mass["id"], {"value": value, "value_throttled": value}, timeout=60)
         if session.last_complete is None:
