@@ -84,7 +84,23 @@ def measure(page, slider: str, releases: int, bode_source: str, surface_selector
     return samples
 
 
-def report(samples, meta) -> dict:
+def measure_camera(page, surface_selector: str, repeats: int = 5) -> list[float]:
+    """Browser-only cost of one surface frame: a camera change (no server) to two frames later.
+    On SwiftShader (no GPU) this is the WebGL draw of the whole mesh on the CPU."""
+    gd = page.locator(surface_selector).first
+    out = []
+    for i in range(repeats):
+        out.append(gd.evaluate(
+            """async (gd, i) => {
+                 const t0 = performance.now();
+                 await window.Plotly.relayout(gd, {'scene.camera.eye': {x: 1.6 + 0.01 * i, y: -1.6, z: 0.9}});
+                 await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
+                 return performance.now() - t0;
+               }""", i))
+    return out
+
+
+def report(samples, meta, camera_ms=()) -> dict:
     col = lambda k: [s[k] for s in samples]  # noqa: E731
     res = {
         "bode_data_p50": percentile(col("bode_data_ms"), 50),
@@ -104,8 +120,11 @@ def report(samples, meta) -> dict:
         ("slider release -> surface redrawn (+2 frames)", "p50", res["surface_p50"], GOALS_MS["surface_p50"]),
         ("slider release -> surface redrawn (+2 frames)", "p95", res["surface_p95"], None),
     ]
+    if camera_ms:
+        res["camera_p50"] = percentile(list(camera_ms), 50)
+        rows.append(("surface camera change, no server (+2 frames)", "p50", res["camera_p50"], None))
     print(f"\nInteraction latency, headless Chromium {meta['browser']}, {meta['releases']} releases of "
-          f"`{meta['slider']}` (keyboard), {meta['cpus']} CPUs")
+          f"`{meta['slider']}` (keyboard), {meta['cpus']} CPUs, load average {meta['load_avg_1min']}")
     print(f"{'measurement':<48} {'stat':>4} {'measured':>10} {'goal':>9}  result")
     print("-" * 84)
     ok_all = True
@@ -148,9 +167,12 @@ def main(argv=None) -> int:
             bh.open_dashboard(page, server.url)
             t0 = time.monotonic()
             samples = measure(page, args.slider, args.releases, args.bode_source, args.surface, args.timeout_ms)
+            camera = measure_camera(page, args.surface)
             meta = {"browser": browser.version, "releases": len(samples), "slider": args.slider,
-                    "cpus": os.cpu_count(), "wall_s": round(time.monotonic() - t0, 1)}
-            res = report(samples, meta)
+                    "cpus": os.cpu_count(), "load_avg_1min": round(os.getloadavg()[0], 2),
+                    "wall_s": round(time.monotonic() - t0, 1)}
+            res = report(samples, meta, camera)
+            res["camera_ms"] = camera
             if console.errors():
                 print("page errors during the benchmark:\n" + "\n".join(console.errors()), file=sys.stderr)
             if args.json:
