@@ -2,6 +2,14 @@
 
 * 3D: a plotly dict figure in ``pn.pane.Plotly``; an update replaces only the x/y/z arrays
   and re-triggers the pane, and the constant ``layout.uirevision`` keeps the user's camera.
+  x and y are log10(K) and log10(f) on *linear* scene axes with decade tick labels, not K and f
+  on log axes: plotly's surface resamples a grid whose raw x/y steps are unequal (its
+  ``estimateScale``/``refineCoords`` look at the raw values, not the axis type) up to ~840
+  points per side, so the log-spaced 150 x 300 grid became 2.7 M vertices; every WebGL frame
+  (each update and each rotation step) then took ~2 s on SwiftShader. The grid is uniform in
+  log10, so plotly draws it as it is (267 k vertices, ~5x faster per frame).
+  ``plotGlPixelRatio`` 1 (plotly's default 2 renders 4x the pixels; the canvas is MSAA
+  anti-aliased anyway) halves the frame time again.
 * 2D map: a Bokeh ``image`` on log axes. The grid is log-spaced in both K and f, so its
   cells are equal in screen space on log axes and the image maps exactly (a linear grid
   would not; GUIDE §3). The main-peak ridge (Fig. 5's points) is drawn over it, and a tap
@@ -45,6 +53,27 @@ def ridge_data(state) -> np.ndarray:
     return results.ridge(results.without_stiffness(state.stack), results.grid_spec(state.k_grid()))
 
 
+def _fmt(v: float) -> str:
+    for scale, suffix in ((1e9, "G"), (1e6, "M"), (1e3, "k")):
+        if v >= scale:
+            return f"{v / scale:.3g}{suffix}"
+    return f"{v:.3g}"
+
+
+def log_ticks(grid: np.ndarray) -> dict:
+    """Axis ticks for log10(grid) values on a linear scene axis: 1-2-5 steps, or decades only."""
+    lo, hi = math.log10(grid[0]), math.log10(grid[-1])
+    eps = 1e-9 * max(1.0, hi - lo)
+    for mantissas in ((1, 2, 5), (1,)):
+        vals = [m * 10.0 ** e for e in range(math.floor(lo) - 1, math.ceil(hi) + 2) for m in mantissas]
+        vals = [v for v in vals if lo - eps <= math.log10(v) <= hi + eps]
+        if len(vals) <= 8:
+            break
+    if len(vals) < 2:  # less than a decade and no 1-2-5 value inside: the ends
+        vals = [float(grid[0]), float(grid[-1])]
+    return {"tickvals": [math.log10(v) for v in vals], "ticktext": [_fmt(v) for v in vals]}
+
+
 def _edges(grid: np.ndarray) -> tuple[float, float]:
     """Outer cell edges of a log-spaced grid (half a step beyond each end, in log)."""
     step = math.log10(grid[-1] / grid[0]) / (grid.size - 1)
@@ -63,7 +92,8 @@ class SurfaceView:
                     "x": np.empty(0), "y": np.empty(0), "z": np.empty((0, 0)),
                     "colorscale": "Viridis",
                     "colorbar": {"title": {"text": "dB"}, "len": 0.75, "thickness": 14},
-                    "hovertemplate": "K = %{x:.4g} N/m<br>f = %{y:.4g} Hz<br>%{z:.1f} dB<extra></extra>",
+                    # x, y are log10 values (see the module docstring); the map beside has exact read-outs
+                    "hovertemplate": "K = 10^%{x:.2f} N/m<br>f = 10^%{y:.2f} Hz<br>%{z:.1f} dB<extra></extra>",
                     "cmin": -200, "cmax": 40,
                     # no hover contour lines: plotly recomputes them on every hover
                     "contours": {axis: {"highlight": False} for axis in ("x", "y", "z")},
@@ -73,8 +103,8 @@ class SurfaceView:
                 "uirevision": "stm-vis-surface",  # constant: keeps the camera across updates
                 "margin": {"l": 10, "r": 0, "t": 0, "b": 0},
                 "scene": {
-                    "xaxis": {"title": {"text": "K [N/m]"}, "type": "log"},
-                    "yaxis": {"title": {"text": "f [Hz]"}, "type": "log"},
+                    "xaxis": {"title": {"text": "K [N/m]"}, "type": "linear", "tickmode": "array"},
+                    "yaxis": {"title": {"text": "f [Hz]"}, "type": "linear", "tickmode": "array"},
                     "zaxis": {"title": {"text": "dB"}},
                     "camera": {"eye": {"x": 1.45, "y": -1.45, "z": 0.75}, "center": {"x": 0, "y": 0, "z": -0.12}},
                     "aspectmode": "manual", "aspectratio": {"x": 1, "y": 1.25, "z": 0.75},
@@ -85,7 +115,7 @@ class SurfaceView:
         }
         self.plotly = pn.pane.Plotly(
             self.figure, css_classes=["plot-surface3d"], sizing_mode="stretch_width", height=460,
-            config={"displaylogo": False, "responsive": True},
+            config={"displaylogo": False, "responsive": True, "plotGlPixelRatio": 1},
         )
         lo, hi = state.freq_range
         klo, khi = state.k_range
@@ -133,7 +163,11 @@ class SurfaceView:
             zmax = float(finite.max()) if finite.size else 0.0
             zmin = max(float(finite.min()) if finite.size else -1.0, zmax - COLOR_SPAN_DB)
             trace = self.figure["data"][0]
-            trace.update(x=data["k"], y=data["f"], z=db.T, cmin=zmin, cmax=zmax)  # plotly: z[j][i] at (x[i], y[j])
+            # plotly: z[j][i] at (x[i], y[j]); x, y in log10 so that plotly does not resample the grid
+            trace.update(x=np.log10(data["k"]), y=np.log10(data["f"]), z=db.T, cmin=zmin, cmax=zmax)
+            scene = self.figure["layout"]["scene"]
+            scene["xaxis"].update(log_ticks(data["k"]))
+            scene["yaxis"].update(log_ticks(data["f"]))
             self.plotly.param.trigger("object")
             flo, fhi = _edges(data["f"])
             klo, khi = _edges(data["k"])

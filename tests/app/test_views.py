@@ -121,12 +121,15 @@ def test_surface_sends_vis_core_surface_db(dash):
     trace = fig["data"][0]
     k, f = dash.state.k_grid(), dash.state.surface_freq_grid()
     assert trace["z"].shape == (300, 150)
-    np.testing.assert_array_equal(trace["x"], k)
-    np.testing.assert_array_equal(trace["y"], f)
+    # log10(K), log10(f) on linear axes: plotly would resample the log-spaced grid ~10x (surface.py)
+    np.testing.assert_allclose(10 ** trace["x"], k, rtol=1e-12)
+    np.testing.assert_allclose(10 ** trace["y"], f, rtol=1e-12)
     expected = vc.surface_db(dash.state.stack, k, f)
     np.testing.assert_allclose(trace["z"], expected.T, rtol=0, atol=DB_ATOL)
     np.testing.assert_allclose(dash.surface.image_src.data["image"][0], expected, rtol=0, atol=DB_ATOL)
-    assert fig["layout"]["scene"]["xaxis"]["type"] == "log" and fig["layout"]["scene"]["yaxis"]["type"] == "log"
+    x_ax, y_ax = fig["layout"]["scene"]["xaxis"], fig["layout"]["scene"]["yaxis"]
+    assert x_ax["type"] == "linear" and y_ax["type"] == "linear"
+    assert x_ax["ticktext"][0] == "1" and x_ax["tickvals"][0] == 0.0  # decade labels in K, not log10
 
 
 def test_surface_update_keeps_figure_and_camera(dash):
