@@ -39,12 +39,9 @@ def main(argv=None) -> int:
             if args.all_cases:
                 jobs += [(c, REPO / "docs" / f"screenshot-{c}.png") for c in ALL_CASES]
             for case_id, out in jobs:
-                ctx = bh.new_context(browser)
-                page = ctx.new_page()
-                console = bh.ConsoleLog(page)
-                bh.open_dashboard(page, server.url)
-                bh.show_preset(page, case_id)
-                png = bh.capture(page, viewport=None if args.full_page else bh.VIEWPORT, full_page=args.full_page)
+                # The same fresh-session-at-the-preset page as the screenshot tests, at 1400x900.
+                ctx, page, console = bh.open_case_page(browser, server.url, case_id, viewport=bh.VIEWPORT)
+                png = bh.capture(page, full_page=args.full_page)
                 out.parent.mkdir(parents=True, exist_ok=True)
                 out.write_bytes(png)
                 print(f"wrote {out} ({case_id})")

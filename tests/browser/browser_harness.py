@@ -660,6 +660,21 @@ def show_preset(page, case_id: str) -> None:
 SCREENSHOT_VIEWPORT = {"width": 1400, "height": 1700}
 
 
+def open_case_page(browser, server_url: str, case_id: str, viewport: dict | None = None):
+    """A fresh session opened straight at paper case ``case_id`` (the app syncs ``?preset=``
+    from the URL) in a new context of ``viewport``: no earlier state, no resize, so layouts that
+    depend on history (Bokeh colour-bar widths, plotly scene size) cannot leak into a picture.
+    Returns (context, page, console); close the context when done."""
+    ctx = new_context(browser, viewport or SCREENSHOT_VIEWPORT)
+    page = ctx.new_page()
+    page.set_default_timeout(60_000)
+    console = ConsoleLog(page)
+    open_dashboard(page, f"{server_url}?preset={case_id}")
+    if current_preset(page) != case_id:
+        raise AssertionError(f"opening {server_url}?preset={case_id} shows preset {current_preset(page)!r}")
+    return ctx, page, console
+
+
 def capture(page, *, viewport: dict | None = None, full_page: bool = True, masks=SCREENSHOT_MASKS) -> bytes:
     """A PNG of the settled page, at ``viewport`` if given (the previous one is restored after):
     no animations, hidden caret, mouse parked, fonts loaded, plots re-laid out and quiet."""

@@ -39,10 +39,15 @@ UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
 
 
 @pytest.mark.parametrize("case_id", CASES)
-def test_screenshot_preset_matches_reference(dashboard, case_id):
-    page = dashboard.page
-    bh.show_preset(page, case_id)
-    actual = bh.capture(page, viewport=bh.SCREENSHOT_VIEWPORT, full_page=False)
+def test_screenshot_preset_matches_reference(browser, dashboard_server, case_id):
+    # A fresh session per picture, opened at the preset (?preset=...) in a context that already
+    # has the screenshot viewport: what other tests did to the shared page cannot show here.
+    ctx, page, console = bh.open_case_page(browser, dashboard_server.url, case_id)
+    try:
+        actual = bh.capture(page, full_page=False)
+        assert console.errors() == [], console.errors()
+    finally:
+        ctx.close()
     reference = bh.REFERENCE_DIR / f"{case_id}.png"
 
     if UPDATE:
