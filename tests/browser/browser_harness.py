@@ -481,6 +481,21 @@ def plotly_figure(page, selector: str = ".js-plotly-plot") -> dict:
     return page.locator(selector).first.evaluate(PLOTLY_JS)
 
 
+def surface_grid(fig: dict):
+    """(K [N/m], f [Hz], z [dB] rows = f) of the dashboard's surface trace.  On a 'log' scene axis
+    the trace holds K and f; on a linear one it holds log10(K), log10(f) (app/views/surface.py:
+    plotly resamples unequal raw steps, so the app sends the uniform log10 grid)."""
+    import numpy as np
+
+    trace, scene = fig["data"][0], fig["layout"].get("scene", {})
+    x, y = np.asarray(trace["x"], float), np.asarray(trace["y"], float)
+    if scene.get("xaxis", {}).get("type") != "log":
+        x = 10.0 ** x
+    if scene.get("yaxis", {}).get("type") != "log":
+        y = 10.0 ** y
+    return x, y, np.asarray(trace["z"], float)
+
+
 FREEZE_CSS = """
 *, *::before, *::after {
   transition: none !important; animation: none !important; caret-color: transparent !important;

@@ -122,7 +122,7 @@ def test_fig4b_preset_sets_every_control(dashboard):
     assert (c["kmin"], c["kmax"]) == (pytest.approx(1.0), pytest.approx(1e5)), c
     assert c["compare"] == "off" and c["stages"] == []
     fig = dashboard.plotly()
-    k, f = np.asarray(fig["data"][0]["x"]), np.asarray(fig["data"][0]["y"])
+    k, f, _ = bh.surface_grid(fig)
     assert k[0] == pytest.approx(1.0) and k[-1] == pytest.approx(1e5) and f[-1] == pytest.approx(1e3)
 
 
