@@ -8,6 +8,7 @@ cache-sized blocks of the grid only.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -82,8 +83,7 @@ def _top_db_points(stack: Stack, freq_hz: np.ndarray, stiffness: np.ndarray | No
     """
     omega = TWO_PI * np.asarray(freq_hz, dtype=float)
     c, eta = stack.dampings, stack.loss_factors
-    alike = bool(np.all(c == c[0]) and np.all(eta == eta[0]))
-    if alike and (stiffness is not None or np.all(stack.stiffnesses == stack.stiffnesses[0])):
+    if _elements_alike(stack, stiffness is None):
         k = stack.stiffnesses[0] if stiffness is None else stiffness
         z = k * (1 + 1j * eta[0]) + 1j * c[0] * omega
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -97,6 +97,18 @@ def _top_db_points(stack: Stack, freq_hz: np.ndarray, stiffness: np.ndarray | No
         return db
     shape = np.broadcast_shapes(omega.shape, np.shape(stiffness) if stiffness is not None else ())
     return _top_db_general_points(stack, np.broadcast_to(omega, shape), None if stiffness is None else np.broadcast_to(stiffness, shape))
+
+
+@lru_cache(maxsize=256)
+def _alike_cached(stack: Stack, own_stiffness: bool) -> bool:
+    c, eta = stack.dampings, stack.loss_factors
+    alike = bool(np.all(c == c[0]) and np.all(eta == eta[0]))
+    return alike and (not own_stiffness or bool(np.all(stack.stiffnesses == stack.stiffnesses[0])))
+
+
+def _elements_alike(stack: Stack, own_stiffness: bool) -> bool:
+    """Same C and η on every element (and the same K, when the stack's own K are used)."""
+    return _alike_cached(stack, own_stiffness)
 
 
 def _top_db_general_points(stack: Stack, omega: np.ndarray, stiffness: np.ndarray | None) -> np.ndarray:
