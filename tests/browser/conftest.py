@@ -38,7 +38,7 @@ def pytest_runtest_makereport(item, call):
         report.longrepr = f"browser tests must not skip in CI, but this one skipped: {report.longrepr}"
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def chromium_path() -> str:
     path = bh.chromium_executable()
     if path is None:
@@ -49,7 +49,9 @@ def chromium_path() -> str:
     return path
 
 
-@pytest.fixture(scope="session")
+# Package scope, not session: Playwright's sync API keeps an asyncio loop running in the main
+# thread while it is open, and the deploy tests that run after this folder need asyncio.run().
+@pytest.fixture(scope="package")
 def playwright_instance():
     try:
         from playwright.sync_api import sync_playwright
@@ -59,14 +61,14 @@ def playwright_instance():
         yield pw
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def browser(playwright_instance, chromium_path):
     b = bh.launch_chromium(playwright_instance, chromium_path)
     yield b
     b.close()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def dashboard_server():
     if not (bh.APP_DIR / "main.py").is_file():
         _unavailable(f"the dashboard {bh.APP_DIR}/main.py does not exist")
@@ -143,7 +145,7 @@ def _open_or_explain(browser, server) -> Dashboard:
         ) from None
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def shared_dashboard(browser, dashboard_server):
     """One page for the whole session: a dashboard session costs 10-25 s to open on 2 cores.
 
