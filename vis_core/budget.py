@@ -61,8 +61,11 @@ _BRENT_XTOL = 1e-13
 
 
 def fig6_stack() -> Stack:
-    """The paper's Fig. 6 stack: masses [0.026]*5 + [0.636] kg, K = 81 200 N/m, C = 3.5 N·s/m."""
-    return Stack([0.026] * 5 + [0.636], 81_200.0, 3.5)
+    """The paper's Fig. 6 stack (masses [0.026]*5 + [0.636] kg, K = 81 200 N/m, C = 3.5 N·s/m),
+    from the single record of the paper's cases (vis_core/data/paper_cases.json)."""
+    from .cases import paper_case
+
+    return paper_case("fig6").stack
 
 
 # -- integration ---------------------------------------------------------------------
