@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Sets up everything the test suite needs on a fresh Debian/Ubuntu machine, then runs
 # every test (solver, dashboard state, browser, screenshots, deployment).
-#   * Debian packages: chromium (browser tests), nginx and openssl (deployment tests)
+#   * Debian packages: chromium (browser tests), fonts-liberation (the page's Arial: the
+#     screenshot references were drawn with it, and chromium only recommends it, so a machine
+#     without it renders wider DejaVu text and every screenshot differs), nginx and openssl
+#     (deployment tests)
 #   * a virtual environment .venv with the project and its [app,test] extras,
 #     constrained to the versions locked in deploy/requirements-lock.txt
 # Extra arguments go to pytest, e.g.  bash scripts/run-tests.sh tests/vis_core -q
@@ -12,6 +15,7 @@ sudo_cmd=""
 if [ "$(id -u)" -ne 0 ]; then sudo_cmd="sudo"; fi
 missing=()
 [ -x /usr/bin/chromium ] || missing+=(chromium)
+[ -f /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf ] || missing+=(fonts-liberation)
 [ -x /usr/sbin/nginx ] || missing+=(nginx)
 command -v openssl >/dev/null 2>&1 || missing+=(openssl)
 if [ ${#missing[@]} -gt 0 ]; then
