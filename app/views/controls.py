@@ -96,6 +96,24 @@ def push_throttled(widget) -> None:
         model.set_from_json("value_throttled", list(value) if isinstance(value, tuple) else value)  # readonly in Bokeh
 
 
+def process_at_once(*widgets) -> None:
+    """Handle these widgets' browser changes in the next tick of the loop instead of 50 ms later.
+
+    Panel holds every browser property change for ``Syncable._debounce`` (50 ms) before it
+    processes it, so that a burst of changes becomes one event. Our sidebar widgets only act
+    on commits (a slider release under ``pn.config.throttled``, Enter or blur in an entry, a
+    choice), each already the end of its burst, so the wait only added latency: a third of
+    the whole Bode update (trace on this machine: the change reached the server 5 ms after
+    the key press, our handler 55 ms after). A zero debounce keeps Panel's path (a locked
+    document callback), unlike ``_priority_changes``, which runs the change as a bare task
+    outside the document lock; with that, a preset's mirrored slider values were lost in
+    Chromium (tests/browser/test_browser_controls.py). tests/app/test_controls_export.py
+    checks that Panel still schedules changes this way.
+    """
+    for widget in widgets:
+        widget._debounce = 0
+
+
 def _csv_numbers(values) -> str:
     return ", ".join(f"{v:g}" for v in values)
 
@@ -160,6 +178,12 @@ class ControlsView:
         self.kmax_entry = w.FloatInput(label="surface K max [N/m]", value=khi, css_classes=["ctl-kmax-entry"], width=120, margin=(0, 8))
         self.trend_c = w.TextInput(label="peak-trend C values [N·s/m]", value=_csv_numbers(state.trend_dampings),
                                    css_classes=["ctl-trend-c"], sizing_mode="stretch_width")
+        process_at_once(
+            self.preset, self.n, self.n_entry, self.mass, self.mass_entry, self.k, self.k_entry, self.c,
+            self.c_entry, self.eta, self.eta_entry, self.freq, self.fmin_entry, self.fmax_entry, self.target,
+            self.target_entry, self.stages, self.mode, self.compare, self.compare_n, self.kmin_entry,
+            self.kmax_entry, self.trend_c,
+        )
         self._wire()
 
     # -- layout -------------------------------------------------------------------------

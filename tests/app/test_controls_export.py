@@ -226,3 +226,37 @@ def test_server_moves_reach_the_browser_throttled_value(dash):
     assert n_model.value == 6 and n_model.value_throttled == 6
     assert k_model.value_throttled == pytest.approx(np.log10(8.1e4), abs=1e-9)  # slider over log10 K
     assert dash.state.preset == "fig4a"  # pushing the value was not taken for user input
+
+
+class _RecordingDoc:
+    """Stands in for a served Document: records how Panel schedules a browser change."""
+
+    session_context = True  # Panel's server path
+
+    def __init__(self):
+        self.scheduled = []
+
+    def add_timeout_callback(self, callback, timeout_ms):
+        self.scheduled.append(("after", timeout_ms))
+
+    def add_next_tick_callback(self, callback):
+        self.scheduled.append(("next tick", 0))
+
+
+@pytest.mark.parametrize("widget, attr", [("mass", "value_throttled"), ("k_entry", "value"), ("preset", "value")])
+def test_committed_inputs_skip_panels_50_ms_debounce(dash, widget, attr):
+    # Panel delays each browser change by Syncable._debounce (50 ms); the sidebar widgets set it
+    # to 0 (controls.process_at_once). This drives Panel's own entry point for a browser change,
+    # so it fails if Panel drops or renames the mechanism.
+    from panel.reactive import Syncable
+
+    w = getattr(dash.controls, widget)
+    assert Syncable._debounce > 0  # what the override is for
+    doc = _RecordingDoc()
+    w._events.clear()
+    try:
+        w._server_change(doc, "ref", None, attr, None, w.value)
+    finally:
+        w._events.clear()
+    # a document timeout callback (run with the document lock, as before), due at once
+    assert doc.scheduled == [("after", 0)]
