@@ -3,8 +3,9 @@
 Update order after an accepted change (``state.revision`` advances):
 
 1. at once, in one message (``hold``): widgets mirror the state, Bode view, key numbers;
-2. SURFACE_DELAY_MS later, in one message: 3D surface and map;
-3. then: the main-peak ridge on the map and the peak trend (one peak search per K).
+2. in one message, SURFACE_GAP_MS after step 1's at the earliest: 3D surface and map;
+3. PEAKS_GAP_MS after step 2's at the earliest: the main-peak ridge on the map and the peak
+   trend (one peak search per K).
 
 Steps 2 and 3 compute off the event loop: their vis_core sweeps run in a shared thread
 pool (warming app.results' caches), and only the cheap model updates run on the loop.
@@ -13,8 +14,9 @@ design from freezing everybody else's sliders (issue #5 §3; tests/deploy/test_e
 If the design changes while a sweep runs, the newest design is computed before anything is
 drawn, so work never queues behind a drag.
 
-Each step runs after the previous step's message has gone out, so the Bode redraw never
-waits for the surface, nor the surface for the peak trend. A loading indicator is put on
+Each step is computed at once and sent after the previous step's message has gone out and
+the browser has had time to draw it, so the Bode redraw never waits for the surface, nor the
+surface for the peak trend. A loading indicator is put on
 the later panes only when their last computation was slow (> SLOW_S), so a fast update
 does not flash it.
 """
@@ -53,9 +55,18 @@ SWEEPS = ThreadPoolExecutor(max_workers=2, thread_name_prefix="stm-vis-sweep")
 
 #: A step-2 computation slower than this shows the loading indicator next time [s].
 SLOW_S = 0.3
-#: The surface message leaves this long after the Bode message [ms], so that the browser
-#: paints the Bode curves before plotly's (blocking) 3D redraw starts.
-SURFACE_DELAY_MS = 100
+#: The browser draws one message at a time, so each later message leaves only once the
+#: browser should have drawn the one before; until then the server computes the next step.
+#: Sent sooner, a message only queues in the browser and holds back the frame that shows the
+#: earlier one. Sized from Chromium traces on this machine (software WebGL, tests/browser):
+#: * Bode message -> surface message [ms]: BokehJS applies the Bode data and paints it within
+#:   ~10 + 45..60 ms of its arrival; plotly's redraw (~85 ms of JS) must not start before.
+SURFACE_GAP_MS = 75
+#: * surface message -> ridge and peak-trend message [ms]: plotly's react (~85 ms) and one
+#:   WebGL frame of the 150 x 300 surface (~170 ms: a pick pass and a draw pass). On a real
+#:   GPU this only delays the trend by at most this much; here, sent at once, its 50 ms of
+#:   BokehJS work landed between the surface's frame and the next one.
+PEAKS_GAP_MS = 250
 
 #: Keep the key numbers in sight: the first block of the scrolling main area sticks to its top.
 STICKY_CSS = """
@@ -86,6 +97,7 @@ class Dashboard:
         self.export = ExportView(s)
         self._doc = _session_doc()
         self._slow_pending = False
+        self._sent_at = {"fast": 0.0, "surface": 0.0}  # time.monotonic() when each message left
         self._seconds = {"surface": 0.0, "peaks": 0.0}
         self._watchers = [
             s.param.watch(self._on_revision, "revision"),
@@ -161,16 +173,21 @@ class Dashboard:
         a locked tick (:meth:`_on_loop`).
         """
         loop = asyncio.get_running_loop()
+        steps = (  # (compute in the pool, draw on the loop, message it follows, gap [ms])
+            (self._prefetch_surface, self._surface_tick, "fast", SURFACE_GAP_MS),
+            (self._prefetch_peaks, self._peaks_tick, "surface", PEAKS_GAP_MS),
+        )
         try:
-            await asyncio.sleep(SURFACE_DELAY_MS / 1000.0)
             while self._doc is not None:
                 revision = self.state.revision
-                for prefetch, draw in ((self._prefetch_surface, self._surface_tick),
-                                       (self._prefetch_peaks, self._peaks_tick)):
+                for prefetch, draw, after, gap_ms in steps:
                     try:
                         await loop.run_in_executor(SWEEPS, prefetch)
                     except Exception:  # noqa: BLE001 - the draw step reports it to the user
                         log.debug("prefetch failed; the draw step reports it", exc_info=True)
+                    wait = self._sent_at[after] + gap_ms / 1000.0 - time.monotonic()
+                    if wait > 0 and self.state.revision == revision:
+                        await asyncio.sleep(wait)
                     if self.state.revision != revision:
                         break  # a newer design arrived: compute that one first
                     await self._on_loop(draw)
@@ -222,6 +239,7 @@ class Dashboard:
             except Exception as exc:  # noqa: BLE001
                 log.exception("fast update failed")
                 report(self.state, exc, "drawing the Bode view")
+        self._sent_at["fast"] = time.monotonic()  # hold() has sent the message
 
     def _refresh_surface(self) -> None:
         t0 = time.perf_counter()
@@ -234,6 +252,7 @@ class Dashboard:
                 report(self.state, exc, "drawing the surface")
             finally:
                 self.surface.plotly.loading = self.surface.map_pane.loading = False
+        self._sent_at["surface"] = time.monotonic()
         self._seconds["surface"] = time.perf_counter() - t0
 
     def _refresh_peaks(self) -> None:
