@@ -9,7 +9,9 @@ Measures, for keyboard releases of a slider (each arrow-key press on a noUiSlide
   the Plotly model, and the second animation frame after it (gl-plot3d draws in a frame).
 
 Both clocks are the page's ``performance.now()``, so Python/Playwright overhead is not included.
-Every release waits for the whole dashboard to go quiet before the next one, so releases do not
+Each release is one step further along the slider (a design not computed before, as in a real
+drag, so no cached result is reused) and waits for the whole dashboard to go quiet before the
+next one, so releases do not
 queue behind each other.
 
 Goals (issue 3): Bode p50 <= 150 ms, p95 <= 300 ms; surface p50 <= 500 ms (default grid).
@@ -49,10 +51,16 @@ def measure(page, slider: str, releases: int, bode_source: str, surface_selector
     samples = []
     handle = bh.slider_handle(page, slider)
     handle.focus()
-    # Alternate directions so the handle never runs into an end of the slider.
-    keys = ["ArrowRight", "ArrowLeft"]
+    # Every release moves one step further in the same direction, so that each one is a
+    # design the server has not computed yet (going back and forth would hit app.results'
+    # caches). Only at the end of the slider does the walk turn round.
+    key = "ArrowRight"
     for i in range(releases + 2):  # the first two are warm-up (JIT, first plotly.react)
-        key = keys[(i // 2) % 2]
+        now = float(handle.get_attribute("aria-valuenow"))
+        if now >= float(handle.get_attribute("aria-valuemax")):
+            key = "ArrowLeft"
+        elif now <= float(handle.get_attribute("aria-valuemin")):
+            key = "ArrowRight"
         n_ev = page.evaluate("window.__stm.events.length")
         n_pl = page.evaluate("window.__stm.plotly.length")
         n_kd = page.evaluate("window.__stm.keydown.length")
@@ -85,8 +93,11 @@ def measure(page, slider: str, releases: int, bode_source: str, surface_selector
 
 
 def measure_camera(page, surface_selector: str, repeats: int = 5) -> list[float]:
-    """Browser-only cost of one surface frame: a camera change (no server) to two frames later.
-    On SwiftShader (no GPU) this is the WebGL draw of the whole mesh on the CPU."""
+    """Browser-only cost of one surface frame: a camera change (no server) to three frames later.
+    On SwiftShader (no GPU) this is the WebGL draw of the whole mesh on the CPU (a pick pass
+    and a draw pass). Three, not two: after a relayout gl-plot3d draws in its own animation
+    frame callback, which may come one frame after ours; an update instead draws inside
+    ``Plotly.react``, before ``plotly_afterplot``, so two frames after it cover its draw."""
     gd = page.locator(surface_selector).first
     out = []
     for i in range(repeats):
@@ -94,7 +105,7 @@ def measure_camera(page, surface_selector: str, repeats: int = 5) -> list[float]
             """async (gd, i) => {
                  const t0 = performance.now();
                  await window.Plotly.relayout(gd, {'scene.camera.eye': {x: 1.6 + 0.01 * i, y: -1.6, z: 0.9}});
-                 await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
+                 await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => requestAnimationFrame(r))));
                  return performance.now() - t0;
                }""", i))
     return out
@@ -122,7 +133,7 @@ def report(samples, meta, camera_ms=()) -> dict:
     ]
     if camera_ms:
         res["camera_p50"] = percentile(list(camera_ms), 50)
-        rows.append(("surface camera change, no server (+2 frames)", "p50", res["camera_p50"], None))
+        rows.append(("surface camera change, no server (+3 frames)", "p50", res["camera_p50"], None))
     print(f"\nInteraction latency, headless Chromium {meta['browser']}, {meta['releases']} releases of "
           f"`{meta['slider']}` (keyboard), {meta['cpus']} CPUs, load average {meta['load_avg_1min']}")
     print(f"{'measurement':<48} {'stat':>4} {'measured':>10} {'goal':>9}  result")
