@@ -80,6 +80,8 @@ class FloorToTip:
 
     def _schedule(self) -> None:
         self._render_status()
+        if not self.busy:  # the visible tab draws nothing of this change: no tick needed
+            return
         if not self._pending and self._doc is not None:
             self._pending = True
             self._doc.add_next_tick_callback(self._tick)
@@ -141,7 +143,7 @@ class FloorToTip:
             (TAB_NAMES[2], self.search.panel()),
             (TAB_NAMES[3], self.rubber.panel()),
             (TAB_NAMES[4], self.damping.panel()),
-            dynamic=False, sizing_mode="stretch_width", css_classes=["main-tabs"], margin=(4, 4),
+            dynamic=True, sizing_mode="stretch_width", css_classes=["main-tabs"], margin=(4, 4),
         )
         self._watchers.append((self.tabs, self.tabs.param.watch(self._on_tab, "active")))
         return self.tabs
