@@ -2,7 +2,9 @@
 
 Update order after an accepted change (``state.revision`` advances):
 
-1. at once, in one message (``hold``): widgets mirror the state, Bode view, key numbers;
+1. at once, in one message (``hold``): widgets mirror the state, Bode view, key numbers
+   (and nothing more when the change leaves the surface and trend as drawn: K, the target,
+   the stages shown, the compare mode);
 2. in one message, SURFACE_GAP_MS after step 1's at the earliest: 3D surface and map;
 3. PEAKS_GAP_MS after step 2's at the earliest: the main-peak ridge on the map and the peak
    trend (one peak search per K).
@@ -98,6 +100,7 @@ class Dashboard:
         self._doc = _session_doc()
         self._slow_pending = False
         self._sent_at = {"fast": 0.0, "surface": 0.0}  # time.monotonic() when each message left
+        self._ticks: set[asyncio.Future] = set()  # draws waiting for their tick (_on_loop)
         self._seconds = {"surface": 0.0, "peaks": 0.0}
         self._watchers = [
             s.param.watch(self._on_revision, "revision"),
@@ -128,7 +131,7 @@ class Dashboard:
         if self._doc is None:
             self._refresh_surface()  # tests and notebooks: no server loop, update at once
             self._refresh_peaks()
-        elif not self._slow_pending:
+        elif not self._slow_pending and self.status.busy:  # not busy: steps 2-3 had nothing to draw
             self._slow_pending = True
             self._mark_loading()
             self._doc.add_next_tick_callback(self._slow_update)
@@ -161,8 +164,14 @@ class Dashboard:
         doc = self._doc
         if doc is None:
             return
-        doc.add_next_tick_callback(tick)
-        await done
+        # A session closed before the tick ran never runs it; cleanup() then ends the wait,
+        # or this coroutine (and through it the whole session) would be kept forever.
+        self._ticks.add(done)
+        try:
+            doc.add_next_tick_callback(tick)
+            await done
+        finally:
+            self._ticks.discard(done)
 
     @without_document_lock
     async def _slow_update(self) -> None:
@@ -228,17 +237,24 @@ class Dashboard:
         with hold(self._doc):
             try:
                 self.bode.update(self.state)
-                self.status.mark("bode")
+                self.status.mark("bode", render=False)
                 self.keys.update(self.state)
-                self.status.mark("keys")
+                self.status.mark("keys", render=False)
                 k = self.keys.drawn["raw"]
                 note = ""
                 if k.main_peak_hz != k.main_peak_hz:  # nan
                     note = "This design has no resonance peak above 0 dB (heavily damped)."
                 self.messages.show_info(note)
+                if not self._slow_pending and self.surface.is_current(self.state) and self.peaks.is_current(self.state):
+                    # K, the target, the stages shown, the compare mode: the surface, ridge and
+                    # trend stay as drawn, so steps 2 and 3 are done in this same message.
+                    self.surface.update_pick(self.state)
+                    self.status.mark("surface", "peaks", render=False)
             except Exception as exc:  # noqa: BLE001
                 log.exception("fast update failed")
                 report(self.state, exc, "drawing the Bode view")
+            finally:
+                self.status.render()  # once, with what was drawn
         self._sent_at["fast"] = time.monotonic()  # hold() has sent the message
 
     def _refresh_surface(self) -> None:
@@ -281,6 +297,9 @@ class Dashboard:
         self.surface._on_pick_k = None
         self.surface.map._event_callbacks = {}
         self._doc = None
+        for done in list(self._ticks):  # their ticks will never run: let _slow_update end
+            if not done.done():
+                done.set_result(None)
 
     # -- layout -------------------------------------------------------------------------
     def main(self) -> list:
@@ -331,6 +350,10 @@ class Dashboard:
             theme_toggle=False,
             font=SYSTEM_FONT,
             font_url="",  # offline: no Google Fonts (the FAST default)
+            # Panel's spinner turns on for every callback, however short: two more messages per
+            # change, and the issue asks for an indicator only when a computation is slow (the
+            # panes' own loading state, _mark_loading).
+            busy_indicator=None,
             main_layout=None,
             raw_css=[STICKY_CSS],
         )

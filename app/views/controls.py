@@ -313,9 +313,10 @@ class ControlsView:
                     widget.param.update(**changed)
                 if "value_throttled" in widget.param:
                     push_throttled(widget)
-            table = table_frame(s)
-            if per_stage and not table.equals(self.table.value):
-                self.table.value = table
+            if per_stage:  # the table is hidden in uniform mode: no frame to build and compare
+                table = table_frame(s)
+                if not table.equals(self.table.value):
+                    self.table.value = table
             if self.table.visible != per_stage:
                 self.table.visible = per_stage
         finally:

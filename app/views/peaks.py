@@ -99,8 +99,17 @@ class PeaksView:
         self.drawn = None
         self._key = None
 
+    @staticmethod
+    def _key_for(state) -> tuple:
+        """What the trend depends on: not K (swept), not C (the trend's own C values)."""
+        return (results.without_stiffness(state.stack).replace(dampings=0.0), tuple(state.k_range), tuple(state.trend_dampings))
+
+    def is_current(self, state) -> bool:
+        """True when :meth:`update` would draw nothing new for ``state``."""
+        return self._key == self._key_for(state)
+
     def update(self, state) -> None:
-        key = (results.without_stiffness(state.stack).replace(dampings=0.0), tuple(state.k_range), tuple(state.trend_dampings))
+        key = self._key_for(state)
         if key == self._key:
             return
         self._key = key

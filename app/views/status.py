@@ -14,10 +14,13 @@ class StatusView:
                                  styles={"font-size": "11px", "color": "#57606a"})
         self.state = state
 
-    def mark(self, *views: str) -> None:
+    def mark(self, *views: str, render: bool = True) -> None:
+        """Note ``views`` drawn at the current revision; ``render=False`` defers the text to
+        the next :meth:`render` (one pane update, not one per view)."""
         for v in views:
             self.drawn[v] = self.state.revision
-        self.render()
+        if render:
+            self.render()
 
     @property
     def busy(self) -> bool:

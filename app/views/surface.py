@@ -151,9 +151,19 @@ class SurfaceView:
         if event.y is not None:
             self._on_pick_k(float(event.y))
 
+    @staticmethod
+    def _keys_for(state) -> tuple[tuple, tuple]:
+        """What the surface and the ridge depend on: every design value but K (the swept axis)."""
+        stack = results.without_stiffness(state.stack)
+        return (stack, tuple(state.k_range), tuple(state.freq_range)), (stack, tuple(state.k_range))
+
+    def is_current(self, state) -> bool:
+        """True when the surface, map and ridge drawn are those of ``state`` (the picked K aside)."""
+        return self._keys_for(state) == (self._key, self._ridge_key)
+
     def update(self, state) -> None:
         """Surface and map image (fast). The ridge follows in :meth:`update_ridge`."""
-        key = (results.without_stiffness(state.stack), tuple(state.k_range), tuple(state.freq_range))
+        key = self._keys_for(state)[0]
         if key != self._key:
             data = surface_data(state, with_ridge=False)
             self.drawn = data
@@ -177,12 +187,16 @@ class SurfaceView:
                 self.ridge_src.data = dict(f=np.empty(0), k=np.empty(0))  # stale: hidden until update_ridge
             self.map.x_range.update(start=flo, end=fhi)
             self.map.y_range.update(start=klo, end=khi)
+        self.update_pick(state)
+
+    def update_pick(self, state) -> None:
+        """The K picked on the map, as a line across it (hidden when none is picked)."""
         ks = state.k_selected
         self.k_span.update(location=ks if ks is not None else state.k_range[0], visible=ks is not None)
 
     def update_ridge(self, state) -> None:
         """The main-peak ridge over the map (slower: one peak search per K)."""
-        key = (results.without_stiffness(state.stack), tuple(state.k_range))
+        key = self._keys_for(state)[1]
         if key == self._ridge_key:
             return
         ridge = ridge_data(state)
