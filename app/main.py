@@ -14,11 +14,13 @@ if _ROOT not in sys.path:  # `app` is not installed; import it from the reposito
 
 import panel as pn  # noqa: E402
 
+from app import memory  # noqa: E402
 from app.dashboard import Dashboard  # noqa: E402
 from app.state import URL_PARAMS  # noqa: E402
 from app.theme import use_offline_fonts  # noqa: E402
 
 use_offline_fonts()
+memory.freeze_imports()
 
 # reconnect=True: after a server restart the page reconnects by itself (Panel ≥ 1.8) and,
 # the session being new, restores the design from the URL (pn.state.location.sync below).
@@ -31,4 +33,5 @@ dashboard = Dashboard()
 if pn.state.location is not None:
     pn.state.location.sync(dashboard.state, URL_PARAMS, on_error=dashboard.state.submit_partial)
 pn.state.on_session_destroyed(dashboard.cleanup)
+pn.state.on_session_destroyed(memory.on_session_destroyed)  # give the closed session's memory back
 dashboard.template().servable(title="stm-vis")
