@@ -6,7 +6,7 @@
 # Two stages: the build stage installs the locked dependencies into /opt/venv and builds
 # vis_core's wheel (setuptools stays there); the runtime stage copies only /opt/venv and app/.
 
-FROM python:3.12-slim AS build
+FROM python:3.12-slim-bookworm AS build
 
 ENV PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
@@ -25,7 +25,7 @@ RUN pip wheel --no-deps --no-build-isolation --wheel-dir /tmp/wheels . \
     && /opt/venv/bin/pip install --no-deps /tmp/wheels/*.whl
 
 
-FROM python:3.12-slim
+FROM python:3.12-slim-bookworm
 
 # BOKEH_RESOURCES=server: BokehJS and every extension are served by the app itself from
 # /static, never from a CDN (the lab network may have no internet).
@@ -35,6 +35,12 @@ ENV PATH=/opt/venv/bin:$PATH \
     BOKEH_RESOURCES=server \
     STM_VIS_ADDRESS=0.0.0.0 \
     STM_VIS_PORT=5006
+
+# jemalloc: serve.sh preloads it, so that closed sessions' memory goes back to the OS
+# (deploy/README.md, "Memory"). Pinned to bookworm's only version (the base is bookworm).
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends libjemalloc2=5.3.0-1 \
+    && rm -rf /var/lib/apt/lists/*
 
 RUN useradd --system --uid 10001 --user-group --create-home --shell /usr/sbin/nologin stmvis
 

@@ -22,6 +22,9 @@
 #   STM_VIS_UNUSED_SESSION_LIFETIME_MS drop a session this long unused     [60000]
 #   STM_VIS_WEBSOCKET_MAX_MESSAGE_BYTES largest websocket message          [20971520]
 #   STM_VIS_LOG_LEVEL                  panel/bokeh log level               [info]
+#   STM_VIS_ALLOCATOR                  malloc for the server: auto, pymalloc, [auto]
+#                                      or a path to a malloc library to preload
+#                                      (auto: Debian's libjemalloc2 when installed)
 #   STM_VIS_DRY_RUN                    1 prints the command instead        [0]
 set -eu
 
@@ -78,6 +81,30 @@ if [ -n "${STM_VIS_COOKIE_SECRET:-}" ]; then
     # Handed over in the environment, not argv, so that `ps` does not show it.
     PANEL_COOKIE_SECRET="$STM_VIS_COOKIE_SECRET"
     export PANEL_COOKIE_SECRET
+fi
+
+# Memory allocator. With CPython's own (pymalloc), a closed session's objects leave their 1 MiB
+# arenas pinned by a few survivors: after 20 sessions had closed and app/memory.py had collected
+# them, 112 MB sat in unused pools and RSS stayed 58 % above idle. glibc malloc gives it back
+# but slowed the loaded server below the asked rate. jemalloc does both: PYTHONMALLOC=malloc
+# routes Python's objects to it, and its background thread returns freed pages within ~1 s even
+# when the server is idle (benchmarks/load.py: +6 % of idle after close; deploy/README.md).
+allocator="${STM_VIS_ALLOCATOR:-auto}"
+if [ "$allocator" = auto ]; then
+    allocator=pymalloc
+    for lib in /usr/lib/*-linux-gnu/libjemalloc.so.2 /usr/lib/libjemalloc.so.2; do
+        if [ -r "$lib" ]; then allocator="$lib"; break; fi
+    done
+fi
+if [ "$allocator" != pymalloc ]; then
+    if [ ! -r "$allocator" ]; then
+        echo "serve.sh: STM_VIS_ALLOCATOR=$allocator is not a readable library (or 'auto', 'pymalloc')" >&2
+        exit 2
+    fi
+    LD_PRELOAD="$allocator${LD_PRELOAD:+:$LD_PRELOAD}"
+    PYTHONMALLOC=malloc
+    MALLOC_CONF="${MALLOC_CONF:-background_thread:true,dirty_decay_ms:1000,muzzy_decay_ms:0}"
+    export LD_PRELOAD PYTHONMALLOC MALLOC_CONF
 fi
 
 if [ "${STM_VIS_DRY_RUN:-0}" = 1 ]; then

@@ -3,8 +3,8 @@
 # every test (solver, dashboard state, browser, screenshots, deployment).
 #   * Debian packages: chromium (browser tests), fonts-liberation (the page's Arial: the
 #     screenshot references were drawn with it, and chromium only recommends it, so a machine
-#     without it renders wider DejaVu text and every screenshot differs), nginx and openssl
-#     (deployment tests)
+#     without it renders wider DejaVu text and every screenshot differs), nginx, openssl and
+#     libjemalloc2 (deployment tests: deploy/serve.sh serves with jemalloc, as the image does)
 #   * a virtual environment .venv with the project and its [app,test] extras,
 #     constrained to the versions locked in deploy/requirements-lock.txt
 # Extra arguments go to pytest, e.g.  bash scripts/run-tests.sh tests/vis_core -q
@@ -17,6 +17,7 @@ missing=()
 [ -x /usr/bin/chromium ] || missing+=(chromium)
 [ -f /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf ] || missing+=(fonts-liberation)
 [ -x /usr/sbin/nginx ] || missing+=(nginx)
+ls /usr/lib/*-linux-gnu/libjemalloc.so.2 >/dev/null 2>&1 || missing+=(libjemalloc2)
 command -v openssl >/dev/null 2>&1 || missing+=(openssl)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "run-tests: installing Debian packages: ${missing[*]}"

@@ -120,7 +120,8 @@ def test_hadolint_passes_with_no_finding_at_all():
 
 
 def test_every_stage_uses_the_slim_official_python_312():
-    assert all(stage[0][1].split()[0] == "python:3.12-slim" for stage in stages())
+    # bookworm: the Debian release whose libjemalloc2 version the runtime stage pins
+    assert all(stage[0][1].split()[0] == "python:3.12-slim-bookworm" for stage in stages())
 
 
 def test_runs_as_a_non_root_user():
@@ -148,10 +149,20 @@ def test_every_copied_file_exists_and_survives_dockerignore():
         assert included, f"COPY {src}: excluded by .dockerignore"
 
 
-def test_runtime_stage_installs_nothing_and_carries_no_build_tools():
+#: Debian packages the runtime stage may install: run-time libraries only, no build tools.
+RUNTIME_DEBS = {"libjemalloc2"}  # the allocator serve.sh preloads (deploy/README.md, "Memory")
+
+
+def test_runtime_stage_installs_only_runtime_libraries_and_no_build_tools():
     runs = " ".join(final("RUN"))
-    assert "pip install" not in runs and "apt-get" not in runs
-    assert "setuptools" not in runs
+    assert "pip install" not in runs and "setuptools" not in runs
+    for command in runs.split("&&"):
+        if "apt-get install" in command:
+            assert "--no-install-recommends" in command, command
+            packages = {word.split("=")[0] for word in command.split() if not word.startswith("-")}
+            packages -= {"apt-get", "install", "\\"}
+            assert packages <= RUNTIME_DEBS, f"runtime stage installs {packages - RUNTIME_DEBS}"
+            assert all("=" in word for word in command.split() if word.split("=")[0] in RUNTIME_DEBS), command
 
 
 def test_pip_installs_only_the_locks_without_resolving():
