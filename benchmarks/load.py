@@ -7,14 +7,19 @@
 Each session is what a browser tab is to the server: an HTTP GET of the page (which creates the
 session and carries its token), the Bokeh websocket on ``<page>/ws``, and BokehJS's
 ``document_ready`` event. A session changes a slider's ``value`` and ``value_throttled``
-together (what a browser sends when a drag ends) and measures the *update latency*: from
-sending that PATCH-DOC to receiving the server's first PATCH-DOC carrying recomputed data (new
-ColumnDataSource columns or a Plotly pane's ``data``). For the dashboard it also measures the
-*complete* latency: until its ``.app-status`` reports every view redrawn (data-busy="false"
-at a new revision, app/README_TESTING.md). It then waits for the next tick of its
-R-per-second clock; a slow answer delays the next change (closed loop), so the achieved rate is
-reported beside the requested one, and an update not answered within --update-timeout is an
-error.
+together (what a browser sends when a drag ends), by default the mass slider (M moves every
+view: Bode, surface, ridge, peak trend), alternating between two values, or with --fresh a new
+value each time (so the server's result caches cannot answer). It measures the *update
+latency*: from sending that PATCH-DOC to receiving the server's first PATCH-DOC carrying
+recomputed data (new ColumnDataSource columns or a Plotly pane's ``data``). Changes follow
+the session's R-per-second clock as a user's drag does: the next change waits for the last
+one's first result (so that each change is its own revision), not for its slower views, which
+the server computes for the newest design only. A first result slower than 1/R delays the next
+change, so the achieved rate is reported beside the requested one (and must be >= 95 % of it),
+and an update not answered within --update-timeout is an error. For the dashboard it also
+measures, afterwards from the status log, the *complete* latency of every change: until its
+``.app-status`` first reported every view drawn at that change's revision or a later one
+(data-busy="false", app/README_TESTING.md).
 
 Memory: resident set size (RSS) of the server process and its children (``--num-procs``) is
 read from psutil when installed, else /proc/PID/status. The *idle baseline* is taken after
@@ -26,7 +31,8 @@ its growth after sessions close (bokeh #11477): this is the number that catches 
 Without --url the benchmark starts the dashboard itself through deploy/serve.sh on a free
 127.0.0.1 port, with short session time-outs so that closed sessions are discarded quickly.
 Traffic only ever goes to the URL given or to that local server. Exit status 0 when the goals
-hold (no error, p95 <= --max-p95, RSS after close within --max-rss-growth of the baseline).
+hold (no error, the rate achieved, p95 <= --max-p95, RSS after close within --max-rss-growth
+of the baseline).
 
 The client speaks Bokeh's websocket protocol directly with Tornado (no bokeh.client Document
 per session): twenty full client-side Documents would cost the 2-core machine as much CPU as
@@ -281,6 +287,8 @@ class Session:
         #: (revision, busy) of the dashboard's .app-status, when the app has one
         self.status: tuple[int, bool] | None = None
         self.status_at = 0.0
+        #: every status seen: (perf_counter time, revision, busy)
+        self.status_log: list[tuple[float, int, bool]] = []
         self.closed = asyncio.Event()
         self._ws = None
         self._wrapper: WebSocketClientConnectionWrapper | None = None
@@ -385,6 +393,7 @@ class Session:
                 if match:
                     self.status = (int(match.group(1)), match.group(2) == "true")
                     self.status_at = time.perf_counter()
+                    self.status_log.append((self.status_at, *self.status))
 
     async def request(self, msgtype: str, content: dict, timeout: float | None = None):
         future = asyncio.get_running_loop().create_future()
@@ -424,11 +433,12 @@ class Session:
                         f"types here: {sorted({m['name'] for m in self.models.values()})}")
 
     async def change(self, model_id: str, values: dict[str, Any], *,
-                     timeout: float | None = None, wait: bool = True) -> float:
+                     timeout: float | None = None, wait: bool = True, complete: bool = True) -> float:
         """Set attributes of a model; seconds until the server's first result patch arrives.
 
-        When the app has the dashboard's status element, :attr:`last_complete` is then the
-        time until it reported every view redrawn (``data-busy="false"`` at a new revision).
+        When the app has the dashboard's status element and ``complete`` is set,
+        :attr:`last_complete` is then the time until it reported every view redrawn
+        (``data-busy="false"`` at a new revision).
         """
         events = [{"kind": "ModelChanged", "model": {"id": model_id}, "attr": attr, "new": new}
                   for attr, new in values.items()]
@@ -440,7 +450,7 @@ class Session:
         if not wait:
             return 0.0
         first = await self.wait_result(t0, start_index, {model_id}, timeout or self.timeout)
-        if revision is not None:
+        if revision is not None and complete:
             self.last_complete = await self.wait_idle(t0, revision, timeout or self.timeout)
         return first
 
@@ -598,8 +608,35 @@ async def _open_session(url: str, kwargs: dict, result: LoadResult) -> Session |
     return session
 
 
+def complete_latency(status_log: list[tuple[float, int, bool]], sent_at: float,
+                     revision: int) -> float | None:
+    """Seconds from ``sent_at`` until the status first showed every view drawn at ``revision``
+    or later (a later change drawn in full also shows this one); None if it never did."""
+    for t, rev, busy in status_log:
+        if t >= sent_at and rev >= revision and not busy:
+            return t - sent_at
+    return None
+
+
+def fresh_value(model: dict, tick: int, offset: float) -> float:
+    """The ``tick``-th value of a walk through the middle 40 % of a slider's range that does not
+    repeat for hundreds of steps (golden-ratio steps, rounded to the slider's step): a
+    design the server has not computed yet, so its caches do not answer."""
+    attrs = model.get("attributes", {})
+    start, end = attrs.get("start", 0.0), attrs.get("end", 1.0)
+    step = attrs.get("step") or 0
+    frac = (offset + tick * 0.6180339887498949) % 1.0
+    value = start + (0.3 + 0.4 * frac) * (end - start)
+    return start + round((value - start) / step) * step if step else value
+
+
 async def _drive(session: Session, selector: dict, rate: float, duration: float,
-                 result: LoadResult, timeout: float) -> None:
+                 result: LoadResult, timeout: float, fresh: bool = False, offset: float = 0.0) -> None:
+    """Change the slider every 1/rate s, as a user dragging it does: the next change does not
+    wait for the slower views (surface, peak trend) of the last one, which the server then
+    computes for the newest design only. It does wait for the last change's first result
+    (so that each change is its own revision and latencies can be matched); a first result
+    slower than 1/rate shows as an achieved rate below the requested one."""
     try:
         slider = session.find(**selector)
     except LoadError as error:
@@ -609,24 +646,35 @@ async def _drive(session: Session, selector: dict, rate: float, duration: float,
     interval = 1.0 / rate
     start = time.perf_counter()
     tick = 0
+    sent: list[tuple[float, int | None]] = []  # (time sent, revision of its first result)
     while time.perf_counter() - start < duration:
-        value = values[tick % 2]
+        value = fresh_value(slider, tick, offset) if fresh else values[tick % 2]
+        t_sent = time.perf_counter()
         try:
             latency = await session.change(slider["id"], {"value": value, "value_throttled": value},
-                                           timeout=timeout)
+                                           timeout=timeout, complete=False)
         except (LoadError, asyncio.TimeoutError, OSError) as error:
             result.errors.append(f"update: {error!r}")
             if session.closed.is_set():
                 return
         else:
             result.latencies_s.append(latency)
-            if session.last_complete is not None:
-                result.complete_s.append(session.last_complete)
+            sent.append((t_sent, session.status[0] if session.status else None))
             result.updates += 1
         tick += 1
         delay = start + tick * interval - time.perf_counter()
         if delay > 0:
             await asyncio.sleep(delay)
+    # Let the last change finish, then match every change with the first full redraw after it.
+    if sent and sent[-1][1] is not None:
+        with contextlib.suppress(LoadError):
+            await session.wait_idle(sent[-1][0], sent[-1][1] - 1, timeout)
+        for t_sent, revision in sent:
+            done = complete_latency(session.status_log, t_sent, revision)
+            if done is None:
+                result.errors.append(f"update: revision {revision} was never drawn in full")
+            else:
+                result.complete_s.append(done)
     result.errors.extend(session.errors)
 
 
@@ -634,7 +682,7 @@ async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, dura
                    selector: dict | None = None, pids: list[int] = (), settle: float = 5.0,
                    warmup: bool = True, update_timeout: float = 10.0, open_concurrency: int = 2,
                    log: Callable[[str], None] = lambda s: None, rounds: int = 1,
-                   **session_kwargs: Any) -> LoadResult:
+                   fresh: bool = False, **session_kwargs: Any) -> LoadResult:
     """Run the load and measure it (see the module docstring). With ``rounds`` > 1 the same
     load is repeated; latencies and errors accumulate, RSS is noted after each round."""
     selector = selector or {"name": "Slider"}
@@ -667,8 +715,9 @@ async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, dura
         log(f"round {round_ + 1}/{rounds}: opening {sessions} sessions")
         opened = [s for s in await asyncio.gather(*(guarded() for _ in range(sessions))) if s]
         log(f"{len(opened)} open; driving {rate}/s for {duration} s")
-        await asyncio.gather(*(_drive(s, selector, rate, duration, result, update_timeout)
-                               for s in opened))
+        await asyncio.gather(*(_drive(s, selector, rate, duration, result, update_timeout,
+                                      fresh=fresh, offset=(i + round_ * len(opened)) / (len(opened) * rounds))
+                               for i, s in enumerate(opened)))
         if round_ == 0:
             result.rss_loaded = measure()
         for s in opened:
@@ -707,8 +756,11 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--sessions", type=int, default=20)
     p.add_argument("--rate", type=float, default=2.0, help="slider changes per second per session")
     p.add_argument("--duration", type=float, default=60.0, help="seconds of load")
-    p.add_argument("--slider-title", help="slider to move (its label); default: the first slider")
-    p.add_argument("--slider-class", help="CSS class of the slider to move")
+    p.add_argument("--slider-title", help="slider to move (its label)")
+    p.add_argument("--slider-class", default="ctl-mass",
+                   help="CSS class of the slider to move [ctl-mass: M moves every view]; '' = the first slider")
+    p.add_argument("--fresh", action="store_true",
+                   help="every change a new value (a design nobody computed yet) instead of two alternating ones")
     p.add_argument("--num-procs", type=int, default=1, help="--num-procs of the started server")
     p.add_argument("--num-threads", type=int, help="--num-threads of the started server")
     p.add_argument("--settle", type=float, help="seconds to wait for sessions to be discarded")
@@ -720,10 +772,14 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def check_goals(result: LoadResult, max_p95: float, max_rss_growth: float) -> list[str]:
+def check_goals(result: LoadResult, max_p95: float, max_rss_growth: float,
+                min_rate_fraction: float = 0.95) -> list[str]:
     failed = []
     if result.errors:
         failed.append(f"{len(result.errors)} errors")
+    if result.achieved_rate_hz < min_rate_fraction * result.rate_hz:
+        failed.append(f"achieved {result.achieved_rate_hz:.2f} changes/s per session < "
+                      f"{min_rate_fraction:.0%} of the {result.rate_hz:g}/s asked")
     if not result.latencies_s or result.percentile(95) > max_p95:
         failed.append(f"p95 {result.percentile(95):.3f} s > {max_p95} s")
     if result.rss_growth is not None and result.rss_growth > max_rss_growth:
@@ -756,7 +812,7 @@ def main(argv: list[str] | None = None) -> int:
         result = asyncio.run(run_load(url, sessions=args.sessions, rate=args.rate,
                                       duration=args.duration, selector=selector, pids=pids,
                                       settle=settle, log=log, rounds=args.rounds,
-                                      update_timeout=args.update_timeout))
+                                      update_timeout=args.update_timeout, fresh=args.fresh))
     summary = result.summary()
     failed = check_goals(result, args.max_p95, args.max_rss_growth)
     summary["goals_failed"] = failed

@@ -34,7 +34,7 @@ def test_short_load_on_the_probe_app(probe_app, logs):
 
 @pytest.mark.slow
 def test_short_load_on_the_dashboard(dashboard):
-    result = short_load(dashboard.page_url, dashboard.pid, {"name": "Slider", "css_class": "ctl-k"})
+    result = short_load(dashboard.page_url, dashboard.pid, {"name": "Slider", "css_class": "ctl-mass"})
     summary = result.summary()
     assert not result.errors, result.errors[:5]
     assert result.complete_s, "the dashboard's .app-status never reported an idle revision"
