@@ -160,7 +160,7 @@ def test_runtime_stage_installs_only_runtime_libraries_and_no_build_tools():
         if "apt-get install" in command:
             assert "--no-install-recommends" in command, command
             packages = {word.split("=")[0] for word in command.split() if not word.startswith("-")}
-            packages -= {"apt-get", "install", "\\"}
+            packages -= {"apt-get", "install"}
             assert packages <= RUNTIME_DEBS, f"runtime stage installs {packages - RUNTIME_DEBS}"
             assert all("=" in word for word in command.split() if word.split("=")[0] in RUNTIME_DEBS), command
 
