@@ -6,7 +6,9 @@ full (generation 2) collection. On an idle server nothing allocates, that collec
 comes, and the lab server kept the high-water mark of a busy hour (benchmarks/load.py: +89 %
 of the idle RSS after 20 sessions had closed). So, a short while after sessions are
 discarded, one full collection runs, then glibc's ``malloc_trim`` hands the freed heap pages
-back. One collection serves every session closed within ``DELAY_S``.
+back. One collection serves every session closed within ``DELAY_S``. Under deploy/serve.sh the
+objects live in jemalloc, whose background thread returns the pages instead (deploy/README.md,
+"Memory"); the trim then finds little to do.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import asyncio
 import ctypes
 import ctypes.util
+import functools
 import gc
 import logging
 import time
@@ -39,15 +42,22 @@ def freeze_imports() -> None:
         _frozen = True
 
 
-def _malloc_trim() -> bool:
-    """``malloc_trim(0)`` where the C library is glibc; False elsewhere (musl, macOS)."""
+@functools.cache
+def _malloc_trim_function():
+    """glibc's ``malloc_trim``, looked up once (``find_library`` runs ``ldconfig``); None where
+    the C library has none (musl, macOS)."""
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        trim = libc.malloc_trim
+        trim = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
     except (OSError, AttributeError):
-        return False
+        return None
     trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
-    return bool(trim(0))
+    return trim
+
+
+def _malloc_trim() -> bool:
+    """``malloc_trim(0)`` where the C library is glibc; False elsewhere."""
+    trim = _malloc_trim_function()
+    return bool(trim(0)) if trim is not None else False
 
 
 def collect_now() -> dict:
@@ -58,7 +68,7 @@ def collect_now() -> dict:
     freed = gc.collect()
     trimmed = _malloc_trim()
     info = {"objects": freed, "trimmed": trimmed, "seconds": time.perf_counter() - t0}
-    log.warning("closed sessions: collected %(objects)d objects in %(seconds).3f s (heap trimmed: %(trimmed)s)", info)
+    log.info("closed sessions: collected %(objects)d objects in %(seconds).3f s (heap trimmed: %(trimmed)s)", info)
     return info
 
 
