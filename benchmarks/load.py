@@ -510,14 +510,21 @@ class Session:
                 await asyncio.wait_for(self._reader, 5)
 
 
+def slider_value_at(model: dict, fraction: float) -> float:
+    """The value ``fraction`` (0..1) of the way along a slider's range, on one of its steps."""
+    attrs = model.get("attributes", {})
+    start, end = attrs.get("start", 0.0), attrs.get("end", 1.0)
+    step = attrs.get("step") or 0
+    value = start + fraction * (end - start)
+    return start + round((value - start) / step) * step if step else value
+
+
 def slider_values(model: dict) -> tuple[float, float]:
     """Two values well inside a slider's range, so that every change is a real change."""
     attrs = model.get("attributes", {})
     start, end = attrs.get("start", 0.0), attrs.get("end", 1.0)
     step = attrs.get("step") or 0
-    a, b = start + 0.3 * (end - start), start + 0.7 * (end - start)
-    if step:
-        a, b = start + round((a - start) / step) * step, start + round((b - start) / step) * step
+    a, b = slider_value_at(model, 0.3), slider_value_at(model, 0.7)
     if isinstance(start, int) and isinstance(end, int) and float(step).is_integer():
         a, b = int(a), int(b)
     if a == b:
@@ -622,12 +629,8 @@ def fresh_value(model: dict, tick: int, offset: float) -> float:
     """The ``tick``-th value of a walk through the middle 40 % of a slider's range that does not
     repeat for hundreds of steps (golden-ratio steps, rounded to the slider's step): a
     design the server has not computed yet, so its caches do not answer."""
-    attrs = model.get("attributes", {})
-    start, end = attrs.get("start", 0.0), attrs.get("end", 1.0)
-    step = attrs.get("step") or 0
     frac = (offset + tick * 0.6180339887498949) % 1.0
-    value = start + (0.3 + 0.4 * frac) * (end - start)
-    return start + round((value - start) / step) * step if step else value
+    return slider_value_at(model, 0.3 + 0.4 * frac)
 
 
 async def _drive(session: Session, selector: dict, rate: float, duration: float,
