@@ -178,12 +178,6 @@ class ControlsView:
         self.kmax_entry = w.FloatInput(label="surface K max [N/m]", value=khi, css_classes=["ctl-kmax-entry"], width=120, margin=(0, 8))
         self.trend_c = w.TextInput(label="peak-trend C values [N·s/m]", value=_csv_numbers(state.trend_dampings),
                                    css_classes=["ctl-trend-c"], sizing_mode="stretch_width")
-        process_at_once(
-            self.preset, self.n, self.n_entry, self.mass, self.mass_entry, self.k, self.k_entry, self.c,
-            self.c_entry, self.eta, self.eta_entry, self.freq, self.fmin_entry, self.fmax_entry, self.target,
-            self.target_entry, self.stages, self.mode, self.compare, self.compare_n, self.kmin_entry,
-            self.kmax_entry, self.trend_c,
-        )
         self._wire()
 
     # -- layout -------------------------------------------------------------------------
@@ -231,7 +225,10 @@ class ControlsView:
 
     def _wire(self) -> None:
         s = self.state
-        on = lambda widget, prop, fn: widget.param.watch(safe(s, lambda e: None if self._syncing else fn(e.new)), prop)
+        def on(widget, prop, fn):  # every input submits a commit: no debounce (process_at_once)
+            process_at_once(widget)
+            widget.param.watch(safe(s, lambda e: None if self._syncing else fn(e.new)), prop)
+
         on(self.preset, "value", lambda v: self._submit(preset=v))
         on(self.n, "value_throttled", lambda v: self._submit(n=v))
         on(self.n_entry, "value", lambda v: self._submit(n=v))
