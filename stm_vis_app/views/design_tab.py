@@ -15,6 +15,7 @@ def design_layout(views: dict, session):
     peaks = views["peaks"]
     return pn.Column(
         pn.Card(views["bode"].panel(), title="Bode view: magnitude and phase (Figs. 2, 3, 6); hover for f, dB, phase", **CARD),
+        views["compare"].panel(),  # a card, shown while designs are pinned
         responsive_row(
             pn.Card(views["modes"].table, title="Modes: natural frequencies and damping ratios", **CARD),
             pn.Card(views["modes"].panel(), title="Mode shapes", **CARD),

@@ -1,4 +1,5 @@
-"""Export and import: curves / surface / peak trend as CSV, the design as JSON (loadable back).
+"""Export and import: curves / surface / peak trend as CSV, the design as JSON (loadable back),
+and the report of the whole design as one self-contained HTML file (stm_vis_app/report.py).
 
 Plots themselves are saved as PNG with each Bokeh plot's toolbar save tool and plotly's camera
 button. The page's address always carries the whole page (stm_vis_app/persistence.py). The
@@ -7,6 +8,7 @@ exports compute from the state with the views' own pure functions, in full float
 
 from __future__ import annotations
 
+import asyncio
 import csv
 import io
 
@@ -14,6 +16,7 @@ import numpy as np
 import panel as pn
 
 from stm_vis_app import persistence, results
+from stm_vis_app.safety import report as report_error
 from stm_vis_app.safety import safe
 from stm_vis_app.session_state import Reads
 from stm_vis_app.views.bode import BodeView, bode_inputs, curves_of
@@ -96,9 +99,34 @@ class ExportView:
                                              label="Peak trend (CSV)", css_classes=["dl-peaks-csv"], **common)
         self.design = pn.widgets.FileDownload(callback=text_file(persistence.to_json), filename="stm-vis-design.json",
                                               label="Design (JSON)", css_classes=["dl-design-json"], **common)
+        self.report = pn.widgets.FileDownload(callback=self._report_file(state), filename="stm-vis-report.html",
+                                              label="Report of the whole design (HTML)", css_classes=["dl-report-html"],
+                                              **common)
         self.upload = pn.widgets.FileInput(accept=".json,application/json", css_classes=["upload-design-json"],
                                            sizing_mode="stretch_width", margin=(2, 8), multiple=False)
         self.upload.param.watch(safe(d, self._on_upload, "loading the design file"), "value")
+
+    @staticmethod
+    def _report_file(state):
+        """The report's download callback: the design is copied (its JSON) on the event loop, the
+        report (about a second of work) is built from the copy in a thread, so the server's loop,
+        shared by every session of the process, is not held meanwhile."""
+
+        async def report_file():
+            from stm_vis_app import report
+
+            try:
+                text = persistence.to_json(state)
+                html = await asyncio.get_running_loop().run_in_executor(None, report.report_from_design_file, text)
+                return io.StringIO(html)
+            except Exception as exc:  # noqa: BLE001 - shown as one sentence, never a traceback
+                import logging
+
+                logging.getLogger("stm_vis.app").exception("report failed")
+                report_error(state.design, exc, "the report")
+                return None
+
+        return report_file
 
     def _on_upload(self, event) -> None:
         if event.new is None:
@@ -110,7 +138,7 @@ class ExportView:
 
     def panel(self) -> pn.Column:
         return pn.Column(
-            self.curves, self.surface, self.peaks, self.design,
+            self.report, self.curves, self.surface, self.peaks, self.design,
             pn.pane.HTML("<span style='font-size:12px'>Load a design (JSON):</span>", margin=(4, 8, 0, 8)),
             self.upload,
             pn.pane.HTML("<span style='font-size:11px;color:#57606a'>PNG of a plot: the save tool in its toolbar "

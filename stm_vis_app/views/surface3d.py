@@ -88,15 +88,32 @@ class Surface3D(pn.custom.JSComponent):
         xaxis: {title: {text: 'K [N/m]'}, type: 'linear', tickmode: 'array'},
         yaxis: {title: {text: 'f [Hz]'}, type: 'linear', tickmode: 'array'},
         zaxis: {title: {text: 'dB'}},
-        camera: {eye: {x: 1.45, y: -1.45, z: 0.75}, center: {x: 0, y: 0, z: -0.12}},
-        aspectmode: 'manual', aspectratio: {x: 1, y: 1.25, z: 0.75}, domain: {x: [0.04, 1.0], y: [0.0, 1.0]},
+        // The camera that shows the resonance ridges (from the high-f, low-K corner, a little above),
+        // far enough back that the K axis's title and ticks stay inside a half-width card (~490 px)
+        // beside the colour bar; the lower 12 % of the box is left to the K and f tick labels.
+        camera: {eye: {x: 1.7, y: -1.7, z: 0.85}, center: {x: 0, y: 0, z: -0.12}},
+        aspectmode: 'manual', aspectratio: {x: 1, y: 1.25, z: 0.75}, domain: {x: [0.0, 1.0], y: [0.12, 1.0]},
       },
     };
+    // Hover text in N/m and Hz (the scene's axes hold log10 K and log10 f): one string per grid
+    // point, built when the grid changes, not with every new design.
+    const si = (v, unit) => {
+      for (const [scale, p] of [[1e9, 'G'], [1e6, 'M'], [1e3, 'k']]) {
+        if (v >= scale) return `${Number((v / scale).toPrecision(3))} ${p}${unit}`;
+      }
+      return `${Number(v.toPrecision(3))} ${unit}`;
+    };
+    function hoverText(x, y) {
+      const ks = Array.from(x, (v) => `K = ${si(10 ** v, 'N/m')}`);
+      const fs = Array.from(y, (v) => `f = ${si(10 ** v, 'Hz')}`);
+      return fs.map((f) => ks.map((k) => `${k}<br>${f}`));
+    }
     export function render({ model, el }) {
       const gd = document.createElement('div');
       gd.style.width = '100%'; gd.style.height = '100%';
       el.appendChild(gd);
       let queued = false;
+      let text = null, textFor = [null, null];
       const draw = () => {
         queued = false;
         const z = model.z, x = model.x, y = model.y, lo = model.zlo, step = model.zstep;
@@ -108,13 +125,14 @@ class Surface3D(pn.custom.JSComponent):
           for (let i = 0; i < nx; i++) { const c = z[j * nx + i]; row[i] = c === 65535 ? NaN : lo + c * step; }
           rows.push(row);
         }
+        if (textFor[0] !== x || textFor[1] !== y) { text = hoverText(x, y); textFor = [x, y]; }
         const layout = JSON.parse(JSON.stringify(LAYOUT));
         Object.assign(layout.scene.xaxis, model.xticks);
         Object.assign(layout.scene.yaxis, model.yticks);
         const trace = {
           type: 'surface', x: x, y: y, z: rows, colorscale: 'Viridis', cmin: model.cmin, cmax: model.cmax,
           colorbar: {title: {text: 'dB'}, len: 0.75, thickness: 14},
-          hovertemplate: 'K = 10^%{x:.2f} N/m<br>f = 10^%{y:.2f} Hz<br>%{z:.1f} dB<extra></extra>',
+          text: text, hovertemplate: '%{text}<br>%{z:.1f} dB<extra></extra>',
           contours: {x: {highlight: false}, y: {highlight: false}, z: {highlight: false}},
         };
         window.Plotly.react(gd, [trace], layout, {displaylogo: false, responsive: true, plotGlPixelRatio: 1});

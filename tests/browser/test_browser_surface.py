@@ -41,3 +41,33 @@ def test_surface_data_is_the_top_stage_over_k_and_f(dashboard):
     for i in (0, k.size // 2, k.size - 1):  # every element at K = k[i]
         expected = ref.stage_db(ref.uniform(6, 0.03, k[i], 3.5), f)
         ref.assert_curve_matches(f, z[:, i], expected, atol_db=0.05, what=f"surface at K = {k[i]:.4g} N/m")
+
+
+def _si(text: str) -> float:
+    """'1.23 kN/m' / '456 Hz' -> 1230 / 456 (the hover's SI prefixes)."""
+    import re
+
+    m = re.fullmatch(r"([0-9.]+) ([kMG]?)(N/m|Hz)", text.strip())
+    assert m, text
+    return float(m.group(1)) * {"": 1.0, "k": 1e3, "M": 1e6, "G": 1e9}[m.group(2)]
+
+
+def test_surface_hover_reads_in_newtons_per_metre_and_hertz(dashboard):
+    import math
+
+    fig = dashboard.plotly()
+    trace = fig["data"][0]
+    k, f, _ = bh.surface_grid(fig)
+    text = trace["text"]
+    assert len(text) == f.size and len(text[0]) == k.size
+    assert "%{text}" in trace["hovertemplate"] and "10^" not in trace["hovertemplate"]
+    for j, i in ((0, 0), (f.size // 3, k.size // 2), (f.size - 1, k.size - 1)):
+        kk, ff = text[j][i].split("<br>")
+        assert kk.startswith("K = ") and ff.startswith("f = ")
+        # shown to 3 significant digits
+        assert math.isclose(_si(kk[4:]), k[i], rel_tol=5e-3), (kk, k[i])
+        assert math.isclose(_si(ff[4:]), f[j], rel_tol=5e-3), (ff, f[j])
+    # the scene's axes say their units, and the ticks are values in those units (1k, 10k, not 3, 4)
+    scene = fig["layout"]["scene"]
+    assert scene["xaxis"]["title"]["text"] == "K [N/m]" and scene["yaxis"]["title"]["text"] == "f [Hz]"
+    assert "10k" in scene["xaxis"]["ticktext"] and "1k" in scene["yaxis"]["ticktext"]

@@ -40,21 +40,23 @@ from ._output import version
 COMMAND_GROUPS = (response, sweeps, cases, budget, search, measure, instrument)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``stm-vis`` parser with every command of :data:`COMMAND_GROUPS`."""
+def build_parser(extra_groups: Sequence = ()) -> argparse.ArgumentParser:
+    """The ``stm-vis`` parser with every command of :data:`COMMAND_GROUPS`, then those of
+    ``extra_groups`` (modules with the same ``register(subparsers)``: the dashboard adds its
+    ``report`` command this way, stm_vis_app/cli.py, so vis_core never imports the dashboard)."""
     parser = argparse.ArgumentParser(
         prog="stm-vis", description="STM vibration-isolation stack solver (Oliva et al. 1992)"
     )
     parser.add_argument("--version", action="version", version=f"stm-vis {version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for group in COMMAND_GROUPS:
+    for group in (*COMMAND_GROUPS, *extra_groups):
         group.register(sub)
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, extra_groups: Sequence = ()) -> int:
     """Run ``stm-vis`` with ``argv`` (default: the process arguments); return the exit status."""
-    args = build_parser().parse_args(argv)
+    args = build_parser(extra_groups).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except (StackValueError, DataFileError) as exc:
