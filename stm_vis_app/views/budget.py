@@ -25,7 +25,7 @@ from bokeh.models import ColumnDataSource, HoverTool, Label, Range1d, Span
 from bokeh.plotting import figure
 
 import vis_core as vc
-from stm_vis_app import results, wording
+from stm_vis_app import a11y, results, wording
 from stm_vis_app.bindings import Binding, close_all, field_binding
 from stm_vis_app.floor_inputs import QUANTITIES, FloorInputs, floor_of
 from stm_vis_app.safety import safe
@@ -205,7 +205,8 @@ class BudgetInputsView(View):
                                          css_classes=["ctl-floor-source"], color="primary", variant="outline", **box)
         self.criterion = w.Select(label="floor criterion", options=_criterion_options(), value=s.criterion,
                                   css_classes=["ctl-floor-criterion"], **box)
-        self.upload = w.FileInput(accept=".csv,.txt,text/csv,text/plain", multiple=False, css_classes=["upload-floor-csv"], **box)
+        self.upload = w.FileInput(accept=".csv,.txt,text/csv,text/plain", multiple=False, css_classes=["upload-floor-csv"],
+                                  **box, **a11y.hidden_label("upload a measured floor spectrum (CSV)"))
         self.quantity = w.Select(label="file: quantity", options=list(QUANTITIES), value=s.file_quantity,
                                  css_classes=["ctl-floor-quantity"], **box)
         self.kind = w.Select(label="file: PSD or 1/3-octave rms",

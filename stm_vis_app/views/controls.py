@@ -18,7 +18,7 @@ import panel as pn
 from bokeh.models import CustomJSTickFormatter
 
 import vis_core as vc
-from stm_vis_app import help as helptext
+from stm_vis_app import a11y, help as helptext
 from stm_vis_app.bindings import Binding, close_all, field_binding
 from stm_vis_app.design import N_MAX, TABLE_COLUMNS
 from stm_vis_app.safety import safe
@@ -152,19 +152,19 @@ class ControlsView(View):
         self.preset = w.Select(label="Preset (paper case)", options=preset_options(), value=d.preset,
                                css_classes=["ctl-preset"], sizing_mode="stretch_width")
         self.n = w.IntSlider(label="n stages", start=1, end=N_MAX, value=d.n, css_classes=["ctl-n"], **slider)
-        self.n_entry = w.IntInput(label="", value=d.n, css_classes=["ctl-n-entry"], **entry)
+        self.n_entry = w.IntInput(**a11y.hidden_label("n stages (typed)"), value=d.n, css_classes=["ctl-n-entry"], **entry)
         self.mass = w.FloatSlider(label="M per stage [kg]", start=MASS_EXP[0], end=MASS_EXP[1], step=0.01,
                                   value=_exp(d.mass, *MASS_EXP), format=log_format(), css_classes=["ctl-mass"], **slider)
-        self.mass_entry = w.FloatInput(label="", value=d.mass, format="0.[00000]", css_classes=["ctl-mass-entry"], **entry)
+        self.mass_entry = w.FloatInput(**a11y.hidden_label("M per stage [kg] (typed)"), value=d.mass, format="0.[00000]", css_classes=["ctl-mass-entry"], **entry)
         self.k = w.FloatSlider(label="K [N/m]", start=K_EXP[0], end=K_EXP[1], step=0.01,
                                value=_exp(d.stiffness, *K_EXP), format=log_format(), css_classes=["ctl-k"], **slider)
-        self.k_entry = w.FloatInput(label="", value=d.stiffness, css_classes=["ctl-k-entry"], **entry)
+        self.k_entry = w.FloatInput(**a11y.hidden_label("K [N/m] (typed)"), value=d.stiffness, css_classes=["ctl-k-entry"], **entry)
         self.c = w.FloatSlider(label="C [N·s/m]", start=C_EXP[0], end=C_EXP[1], step=0.01,
                                value=_exp(d.damping, *C_EXP), format=log_format(), css_classes=["ctl-c"], **slider)
-        self.c_entry = w.FloatInput(label="", value=d.damping, css_classes=["ctl-c-entry"], **entry)
+        self.c_entry = w.FloatInput(**a11y.hidden_label("C [N·s/m] (typed)"), value=d.damping, css_classes=["ctl-c-entry"], **entry)
         self.eta = w.FloatSlider(label="loss factor η", start=ETA_RANGE[0], end=ETA_RANGE[1], step=0.01,
                                  value=min(d.loss_factor, ETA_RANGE[1]), css_classes=["ctl-eta"], **slider)
-        self.eta_entry = w.FloatInput(label="", value=d.loss_factor, css_classes=["ctl-eta-entry"], **entry)
+        self.eta_entry = w.FloatInput(**a11y.hidden_label("loss factor η (typed)"), value=d.loss_factor, css_classes=["ctl-eta-entry"], **entry)
         lo, hi = v.freq_range
         self.freq = w.RangeSlider(label="frequency range [Hz]", start=F_EXP[0], end=F_EXP[1], step=0.01,
                                   value=(_exp(lo, *F_EXP), _exp(hi, *F_EXP)), format=log_format(),
@@ -173,7 +173,7 @@ class ControlsView(View):
         self.fmax_entry = w.FloatInput(label="f max [Hz]", value=hi, css_classes=["ctl-fmax-entry"], width=120, margin=(0, 8))
         self.target = w.FloatSlider(label="target attenuation [dB]", start=TARGET_RANGE[0], end=TARGET_RANGE[1], step=1,
                                     value=float(np.clip(v.target_db, *TARGET_RANGE)), css_classes=["ctl-target"], **slider)
-        self.target_entry = w.FloatInput(label="", value=v.target_db, css_classes=["ctl-target-entry"], **entry)
+        self.target_entry = w.FloatInput(**a11y.hidden_label("target attenuation [dB] (typed)"), value=v.target_db, css_classes=["ctl-target-entry"], **entry)
         self.stages = w.MultiChoice(label="also show stages (the top one is always drawn)", options=self._stage_options(d.n),
                                     value=list(v.stages), css_classes=["ctl-stages"], sizing_mode="stretch_width",
                                     placeholder="add a stage…")

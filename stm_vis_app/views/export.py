@@ -15,7 +15,7 @@ import io
 import numpy as np
 import panel as pn
 
-from stm_vis_app import persistence, results
+from stm_vis_app import a11y, persistence, results
 from stm_vis_app.safety import report as report_error
 from stm_vis_app.safety import safe
 from stm_vis_app.session_state import Reads
@@ -103,7 +103,8 @@ class ExportView:
                                               label="Report of the whole design (HTML)", css_classes=["dl-report-html"],
                                               **common)
         self.upload = pn.widgets.FileInput(accept=".json,application/json", css_classes=["upload-design-json"],
-                                           sizing_mode="stretch_width", margin=(2, 8), multiple=False)
+                                           sizing_mode="stretch_width", margin=(2, 8), multiple=False,
+                                           **a11y.hidden_label("Load a design (JSON)"))
         self.upload.param.watch(safe(d, self._on_upload, "loading the design file"), "value")
 
     @staticmethod

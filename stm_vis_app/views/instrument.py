@@ -28,6 +28,7 @@ from bokeh.models import BoxAnnotation, ColumnDataSource, HoverTool, Label, Rang
 from bokeh.plotting import figure
 
 import vis_core as vc
+from stm_vis_app import a11y
 from stm_vis_app.bindings import close_all, field_binding
 from stm_vis_app.coerce import InputError
 from stm_vis_app.floor_inputs import FloorInputs, floor_of
@@ -143,9 +144,10 @@ class InstrumentInputsView(View):
         self.items = w.Select(label="chain, floor first", options={}, size=9, css_classes=["ctl-chain-items"], **box)
         self.up = w.Button(label="▲ up", css_classes=["btn-chain-up"], width=60, margin=(2, 4))
         self.down = w.Button(label="▼ down", css_classes=["btn-chain-down"], width=70, margin=(2, 4))
-        self.remove = w.Button(label="remove", css_classes=["btn-chain-remove"], color="danger", width=80, margin=(2, 4))
+        self.remove = w.Button(label="remove", css_classes=["btn-chain-remove"], color="danger", width=80, margin=(2, 4),
+                               stylesheets=[a11y.DANGER_BUTTON_CSS])
         self.kind = w.Select(options=list(TEMPLATES), value=next(iter(TEMPLATES)), css_classes=["ctl-chain-kind"], width=200,
-                             margin=(2, 4))
+                             margin=(2, 4), **a11y.hidden_label("kind of element to add"))
         self.add = w.Button(label="add above", css_classes=["btn-chain-add"], color="primary", width=90, margin=(2, 4))
         self.editor = pn.Column(sizing_mode="stretch_width", css_classes=["chain-item-editor"])
         self.scan_field = w.Select(label="search one parameter of this item, the rest held fixed", options={},

@@ -22,6 +22,7 @@ import panel as pn
 from bokeh.models import ColumnDataSource
 from bokeh.plotting import figure
 
+from stm_vis_app import a11y
 from stm_vis_app import measurement_files as mf
 from stm_vis_app.bindings import close_all, field_binding
 from stm_vis_app.rubber_inputs import FROM_HEADER, RubberInputs
@@ -64,14 +65,16 @@ class RubberView(View):
         r = self.part = self.state.rubber
         w = pn.widgets
         box = dict(sizing_mode="stretch_width", margin=(2, 8))
-        self.load_upload = w.FileInput(accept=".csv,.txt,text/csv", css_classes=["upload-load-deflection"], **box)
+        self.load_upload = w.FileInput(accept=".csv,.txt,text/csv", css_classes=["upload-load-deflection"], **box,
+                                       **a11y.hidden_label("upload a load–deflection file (CSV)"))
         self.force_unit = w.Select(label="force unit", options=[FROM_HEADER, *mf.FORCE_UNITS], value=r.force_unit,
                                    css_classes=["ctl-force-unit"], **box)
         self.defl_unit = w.Select(label="deflection unit", options=[FROM_HEADER, *mf.LENGTH_UNITS], value=r.deflection_unit,
                                   css_classes=["ctl-deflection-unit"], **box)
         self.through_origin = w.Checkbox(label="force the line through (0, 0) (the paper's K = F/δ)", value=r.through_origin,
                                          css_classes=["ctl-through-origin"], **box)
-        self.ring_upload = w.FileInput(accept=".csv,.txt,text/csv", css_classes=["upload-ringdown"], **box)
+        self.ring_upload = w.FileInput(accept=".csv,.txt,text/csv", css_classes=["upload-ringdown"], **box,
+                                       **a11y.hidden_label("upload a ring-down file (CSV)"))
         self.time_unit = w.Select(label="time unit", options=[FROM_HEADER, *mf.TIME_UNITS], value=r.time_unit,
                                   css_classes=["ctl-time-unit"], **box)
         self.ring_mass = w.FloatInput(label="oscillating mass M [kg]", value=r.ring_mass, css_classes=["ctl-ringdown-mass"], **box)

@@ -56,8 +56,9 @@ def test_surface_hover_reads_in_newtons_per_metre_and_hertz(dashboard):
     import math
 
     fig = dashboard.plotly()
-    trace = fig["data"][0]
     k, f, _ = bh.surface_grid(fig)
+    trace = dashboard.page.locator(".plot-surface3d .js-plotly-plot").first.evaluate(
+        "(gd) => ({text: gd.data[0].text, hovertemplate: gd.data[0].hovertemplate})")
     text = trace["text"]
     assert len(text) == f.size and len(text[0]) == k.size
     assert "%{text}" in trace["hovertemplate"] and "10^" not in trace["hovertemplate"]
