@@ -32,8 +32,15 @@ What each metric needs (evaluated for all draws at once)
   as f_k·exp(ζ_k sinh s) (dense across the half-power band, geometric in the tails). The
   peak is the grid's maximum refined by golden section; the gap rms integrates |H|²|T|²S_floor
   with the budget's rule (exact for the power law through each pair of points).
-* An isolation frequency alone (an attenuation requirement in the design search) needs no
-  eigen-solve: the bracket starts above Gershgorin's bound on the highest mode.
+* An isolation frequency alone needs no eigen-solve: the bracket starts above Gershgorin's
+  bound on the highest mode.
+* The design search's attenuation verdict ("≤ −A dB at and above f_req") needs not even the
+  crossing: where f_req lies above 1.05 × a pair's highest mode (by Gershgorin's bound, then
+  by its eigenvalues) the response only falls above f_req, so one kernel evaluation at f_req
+  decides it, for every design × draw of one n in one batched call (designs broadcast against
+  the draws, in blocks). Only the remaining pairs take the crossing search. The verdicts are
+  those of the crossing search (tests/vis_core/test_robustness.py, and draw for draw in
+  benchmarks/bench_robustness.py).
 
 The probability of passing is p̂ = k/N with standard error √(p̂(1 − p̂)/N) and Wilson's 95 %
 score interval (E. B. Wilson, J. Am. Stat. Assoc. 22, 209, 1927), which stays inside 0–1
@@ -205,16 +212,18 @@ def _modes(masses, k, c, eta, damping_ratios=True):
 
 
 def _top_mode_bound_hz(masses, k):
-    """An upper bound [Hz] (B,) on the highest undamped mode: Gershgorin's circles of
-    M^-1/2 K M^-1/2 (tight for chains, whose spectrum fills the circles' span)."""
-    m = np.broadcast_to(masses, k.shape)
+    """An upper bound [Hz] (...,) on the highest undamped mode: Gershgorin's circles of
+    M^-1/2 K M^-1/2 (tight for chains, whose spectrum fills the circles' span). ``masses`` and
+    ``k`` have shape (..., n) and broadcast (designs (p, 1, n) against draws (r, n) give (p, r))."""
+    m, k = np.broadcast_arrays(np.asarray(masses, dtype=float), np.asarray(k, dtype=float))
     upper = np.zeros_like(k)
-    upper[:, :-1] = k[:, 1:]  # K_{i+1}: the element above mass i (none above the top)
+    upper[..., :-1] = k[..., 1:]  # K_{i+1}: the element above mass i (none above the top)
     diag = (k + upper) / m
+    coupling = k[..., 1:] / np.sqrt(m[..., :-1] * m[..., 1:])
     off = np.zeros_like(k)
-    off[:, 1:] += k[:, 1:] / np.sqrt(m[:, :-1] * m[:, 1:])
-    off[:, :-1] += k[:, 1:] / np.sqrt(m[:, :-1] * m[:, 1:])
-    return np.sqrt((diag + off).max(axis=1)) / TWO_PI
+    off[..., 1:] += coupling
+    off[..., :-1] += coupling
+    return np.sqrt((diag + off).max(axis=-1)) / TWO_PI
 
 
 def _isolation_frequency(masses, k, c, eta, modes_hz, zeta, level_db):
@@ -862,16 +871,66 @@ def _search_chunk(
     """Passes (p, rows) for p designs of one n (masses (p, n)) and chunk ``chunk`` of the draws.
 
     Common random numbers: every design sees the same relative factors (the first n of
-    ``max_stages`` columns), so that designs are compared on the same rubber pieces.
+    ``max_stages`` columns), so that designs are compared on the same rubber pieces. An
+    attenuation requirement is decided for all designs × draws at once by
+    :func:`_attenuation_verdicts`; a gap-noise one needs each draw's gap rms.
     """
     p, n = masses.shape
     rows = _chunk_rows(draws, chunk)
     fk, fd = _chunk_factors(spread, seed, chunk, rows, max_stages)
-    k = np.tile(rubber.stiffness * fk[:, :n], (p, 1))
-    c = np.tile(rubber.damping * fd[:, :n], (p, 1))
-    eta = np.tile(rubber.loss_factor * fd[:, :n], (p, 1))
+    k = rubber.stiffness * fk[:, :n]
+    c = rubber.damping * fd[:, :n]
+    eta = rubber.loss_factor * fd[:, :n]
+    if isinstance(settings.requirement, AttenuationRequirement):
+        return _attenuation_verdicts(masses, k, c, eta, settings.requirement)
     m = np.repeat(masses, rows, axis=0)
-    return _chunk_metrics(m, k, c, eta, settings)["passes"].reshape(p, rows)
+    tile = (p, 1)
+    return _chunk_metrics(m, np.tile(k, tile), np.tile(c, tile), np.tile(eta, tile), settings)["passes"].reshape(
+        p, rows
+    )
+
+
+#: Designs × draws decided per block of :func:`_attenuation_verdicts` (bounds its work arrays:
+#: about 40 doubles per pair for n = 8, 30 MB for a block).
+_VERDICT_BLOCK = 100_000
+
+
+def _attenuation_verdicts(masses, k, c, eta, req: AttenuationRequirement) -> np.ndarray:
+    """Does each design (masses (p, n)) with each draw (k, c, eta (r, n)) meet ``req``? (p, r).
+
+    |T| ≤ −A dB at f_req is one kernel evaluation per pair. "At and above f_req" needs
+    nothing more wherever f_req lies above 1.05 × Gershgorin's bound on the pair's highest
+    mode: there the response only falls with frequency (the premise of the crossing search
+    of :func:`_isolation_frequency`, module docstring), so max over f ≥ f_req of dB is dB at
+    f_req and the verdict is dB(f_req) ≤ −A, the same verdict as "the last crossing of −A dB
+    lies at or below f_req" up to the crossing's 1e-10 tolerance. Pairs whose bound lies above
+    f_req (light plates, stiff draws; about 7 % of the default search) have their highest mode
+    computed, and only those with f_req below 1.05 × that mode take the crossing search. All pairs of a
+    block go through the kernel in one call, designs broadcast against draws (never tiled).
+    """
+    p, n = masses.shape
+    r = k.shape[0]
+    level = -req.attenuation_db
+    w = np.array([TWO_PI * req.freq_hz])
+    out = np.empty((p, r), dtype=bool)
+    step = max(1, _VERDICT_BLOCK // r)
+    for d0 in range(0, p, step):
+        mm = masses[d0 : d0 + step]
+        z = element_stiffness(k, c, eta, w)  # each term (r, n, 1)
+        db = 20.0 * top_log10_magnitude(mm[:, None, :], z, np.array([req.freq_hz]))[..., 0]  # (designs, r)
+        verdict = db <= level
+        if req.at_and_above:
+            hard = req.freq_hz < 1.05 * _top_mode_bound_hz(mm[:, None, :], k[None])
+            if np.any(hard):  # the bound is loose for these: their highest mode itself
+                i, j = np.nonzero(hard)
+                top = _modes(mm[i], k[j], c[j], eta[j], damping_ratios=False)[0][:, -1]
+                still = req.freq_hz < 1.05 * top
+                i, j = i[still], j[still]
+                if i.size:
+                    iso = _isolation_frequency(mm[i], k[j], c[j], eta[j], None, None, level)
+                    verdict[i, j] = iso <= req.freq_hz
+        out[d0 : d0 + step] = verdict
+    return out
 
 
 def robust_design_search(

@@ -171,3 +171,57 @@ def test_refusals_name_the_parameter():
             monte_carlo(FIG6, **kwargs)
     with pytest.raises(StackValueError, match="min_probability"):
         robust_design_search(vc.MATERIALS["viton_toroidal_oliva1992"], min_probability=1.5)
+
+
+def _plain_search_counts(rubber, spread, lim, req, draws, seed):
+    """Passing draws per design by the public single-stack API, design by design, draw by draw:
+    the same draws as the search (draw_elements with the search's max_stages columns)."""
+    counts = {}
+    for n in range(lim.min_stages, lim.max_stages + 1):
+        for m in lim.plate_masses():
+            if n * m + lim.head_mass_kg > lim.max_total_mass_kg:
+                continue
+            masses = np.full(n, m)
+            masses[-1] += lim.head_mass_kg
+            nominal = vc.Stack(masses, rubber.stiffness, rubber.damping, rubber.loss_factor)
+            k, c, eta = draw_elements(nominal, spread, draws, seed, n_columns=lim.max_stages)
+            counts[(n, m)] = sum(
+                vc.isolation_frequency(vc.Stack(masses, k[i], c[i], eta[i]), -req.attenuation_db) <= req.freq_hz
+                for i in range(draws)
+            )
+    return counts
+
+
+@pytest.mark.parametrize("rubber", [vc.MATERIALS["viton_toroidal_oliva1992"], vc.MATERIALS["viton_ligo_hysteretic"]],
+                         ids=["viscous", "hysteretic"])
+def test_robust_search_counts_are_the_plain_loops_on_the_same_draws(rubber):
+    """The search decides most designs × draws by one evaluation at f_req (where the pair's highest
+    mode lies below it) and the rest by the crossing search: both against the public API."""
+    from vis_core.robustness import _top_mode_bound_hz
+
+    lim = DesignLimits(max_stages=4, min_stages=3, n_plate_masses=16, plate_mass_range_kg=(0.006, 0.6),
+                       max_total_mass_kg=2.0)  # 31 designs, one of them near the boundary (P ≈ 0.3–0.5)
+    spread, req, draws = ParameterSpread(10, 20), AttenuationRequirement(800.0, 120.0), 40
+    res = robust_design_search(rubber, spread, req, lim, draws=draws, seed=5)
+    loop = _plain_search_counts(rubber, spread, lim, req, draws, 5)
+    got = {(int(res.search.n_stages[i]), float(res.search.plate_mass_kg[i])): res.probability[i] * draws
+           for i in np.nonzero(res.search.feasible)[0]}
+    assert got.keys() == loop.keys()
+    for key, count in loop.items():
+        assert got[key] == count, key  # the same draws: the same verdicts, not just the same rate
+    p = np.array(list(got.values())) / draws
+    assert np.any((p > 0) & (p < 1)) and np.any(p == 0) and np.any(p == 1)  # informative designs
+    # both paths were taken: some pairs' mode bound lies above f_req, most below
+    k = draw_elements(vc.Stack(np.ones(4), rubber.stiffness, rubber.damping), spread, draws, 5)[0]
+    light = 1.05 * _top_mode_bound_hz(np.full((1, 1, 4), 0.006), k[None])
+    heavy = 1.05 * _top_mode_bound_hz(np.full((1, 1, 4), 0.3), k[None])
+    assert np.any(light > 800.0) and np.all(heavy < 800.0)
+
+
+def test_robust_search_on_dask_gives_the_same_probabilities():
+    lim = DesignLimits(max_stages=7, min_stages=6, n_plate_masses=8)
+    rub = vc.MATERIALS["viton_toroidal_oliva1992"]
+    a = robust_design_search(rub, ParameterSpread(10, 20), limits=lim, draws=1100, seed=3)
+    b = robust_design_search(rub, ParameterSpread(10, 20), limits=lim, draws=1100, seed=3, scheduler="local")
+    np.testing.assert_array_equal(a.probability, b.probability)  # three chunks of draws per n, on two workers
+    np.testing.assert_array_equal(a.ranking, b.ranking)
