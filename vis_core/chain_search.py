@@ -31,7 +31,15 @@ from . import validation as _v
 from .budget import MODAL_POINTS, POINTS_PER_DECADE, band_power, modal_refinement
 from .chain import Chain
 from .constants import TWO_PI
-from .design_space import AttenuationRequirement, DesignLimits, GapNoiseRequirement, _isolation_and_peak, as_rubber
+from .design_space import (
+    SEARCH_RECORD_COLUMNS,
+    AttenuationRequirement,
+    DesignLimits,
+    GapNoiseRequirement,
+    _isolation_and_peak,
+    as_rubber,
+    search_records,
+)
 from .errors import StackValueError
 from .feedback import FeedbackLoop
 from .floor import default_frequency_grid
@@ -124,22 +132,10 @@ class ChainSearchResult:
 
     def to_records(self) -> list:
         """One plain dict per candidate (for tables, CSV, JSON)."""
-        return [
-            {
-                "candidate": self.labels[i],
-                "n_stages": int(self.n_stages[i]),
-                "plate_mass_kg": float(self.plate_mass_kg[i]),
-                "total_mass_kg": float(self.total_mass_kg[i]),
-                "chain_mass_kg": float(self.chain_mass_kg[i]),
-                "feasible": bool(self.feasible[i]),
-                "passes": bool(self.passes[i]),
-                "margin_db": float(self.margin_db[i]),
-                "isolation_frequency_hz": float(self.isolation_frequency_hz[i]),
-                "resonance_hz": float(self.resonance_hz[i]),
-                "best": i == self.best_index,
-            }
-            for i in range(len(self))
-        ]
+        cols = SEARCH_RECORD_COLUMNS
+        return search_records(
+            self, (("candidate", "labels", str),) + cols[:3] + (("chain_mass_kg", "chain_mass_kg", float),) + cols[3:]
+        )
 
 
 def _replace(chain: Chain, position: int, item) -> Chain:

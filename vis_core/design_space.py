@@ -61,6 +61,50 @@ def as_rubber(rubber) -> Rubber:
     raise StackValueError("rubber", rubber, "a vis_core Rubber (RubberProperties), or a mapping with 'stiffness'")
 
 
+#: Most rubbers one search compares (each multiplies the designs).
+MAX_RUBBERS = 12
+
+
+def as_rubbers(rubber) -> tuple[Rubber, ...]:
+    """One rubber (anything :func:`as_rubber` takes) or a list/tuple of them, as a tuple."""
+    if isinstance(rubber, (list, tuple)):
+        if not 1 <= len(rubber) <= MAX_RUBBERS:
+            raise StackValueError("rubber", f"{len(rubber)} rubbers", f"1 to {MAX_RUBBERS} rubbers")
+        return tuple(as_rubber(r) for r in rubber)
+    return (as_rubber(rubber),)
+
+
+def rubber_label(rubber: Rubber) -> str:
+    """The rubber's name, or its constants when it has none."""
+    if rubber.name:
+        return rubber.name
+    return f"K {rubber.stiffness:.4g} N/m, C {rubber.damping:.3g} N·s/m, η {rubber.loss_factor:.3g}"
+
+
+#: The columns every search result's records share: (key, attribute, type).
+SEARCH_RECORD_COLUMNS = (
+    ("n_stages", "n_stages", int),
+    ("plate_mass_kg", "plate_mass_kg", float),
+    ("total_mass_kg", "total_mass_kg", float),
+    ("feasible", "feasible", bool),
+    ("passes", "passes", bool),
+    ("margin_db", "margin_db", float),
+    ("isolation_frequency_hz", "isolation_frequency_hz", float),
+    ("resonance_hz", "resonance_hz", float),
+)
+
+
+def search_records(result, columns=SEARCH_RECORD_COLUMNS) -> list[dict]:
+    """One plain dict per design of a search result (for tables, CSV, JSON): every
+    ``(key, attribute, type)`` of ``columns`` read from the result's arrays (or sequences),
+    then ``best``: whether it is the result's ``best_index``."""
+    cols = [(key, cast, getattr(result, attr)) for key, attr, cast in columns]
+    return [
+        {**{key: cast(values[i]) for key, cast, values in cols}, "best": i == result.best_index}
+        for i in range(len(result))
+    ]
+
+
 @dataclass(frozen=True)
 class DesignLimits:
     """Bounds of the search.
@@ -190,11 +234,17 @@ class DesignSearchResult:
     resonance_hz : ndarray, shape (N,)
         Frequency of the largest |T| on the grid: the main peak [Hz].
     best_index : int or None
-        Index of the lightest passing design (ties → fewer stages), None if none passes.
+        Index of the lightest passing design (ties → fewer stages, then the rubber listed
+        first), None if none passes.
     requirement : str
         Description of the requirement.
     rubber : RubberProperties
+        The rubber searched (the first, when several were).
     head_mass_kg : float
+    rubbers : tuple of RubberProperties
+        Every rubber searched (default: ``(rubber,)``).
+    rubber_index : ndarray of int, shape (N,)
+        Which of ``rubbers`` each design sits on (default: all 0).
     """
 
     n_stages: np.ndarray
@@ -210,19 +260,40 @@ class DesignSearchResult:
     requirement: str
     rubber: RubberProperties
     head_mass_kg: float
+    rubbers: tuple = ()
+    rubber_index: Any = None
+
+    def __post_init__(self):
+        if not self.rubbers:
+            object.__setattr__(self, "rubbers", (self.rubber,))
+        if self.rubber_index is None:
+            object.__setattr__(self, "rubber_index", np.zeros(self.n_stages.size, dtype=int))
 
     def __len__(self):
         return int(self.n_stages.size)
 
+    @property
+    def rubber_labels(self) -> tuple[str, ...]:
+        """The rubber of each design, as :func:`rubber_label` names it."""
+        names = [rubber_label(r) for r in self.rubbers]
+        return tuple(names[int(i)] for i in self.rubber_index)
+
+    def rubber_of(self, index: int) -> Rubber:
+        """The rubber of design ``index``."""
+        return self.rubbers[int(self.rubber_index[self._index(index)])]
+
+    def _index(self, index) -> int:
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= int(index) < len(self):
+            raise StackValueError("index", index, f"an integer from 0 to {len(self) - 1}")
+        return int(index)
+
     def stack(self, index: int) -> Stack:
         """The :class:`Stack` of design ``index``."""
-        i = int(index)
-        if not 0 <= i < len(self):
-            raise StackValueError("index", index, f"0 to {len(self) - 1}")
+        i = self._index(index)
         n = int(self.n_stages[i])
         m = np.full(n, float(self.plate_mass_kg[i]))
         m[-1] += self.head_mass_kg
-        r = self.rubber
+        r = self.rubber_of(i)
         return Stack(m, r.stiffness, r.damping, r.loss_factor)
 
     @property
@@ -230,21 +301,8 @@ class DesignSearchResult:
         return None if self.best_index is None else self.stack(self.best_index)
 
     def to_records(self) -> list[dict]:
-        """One plain dict per design (for CSV/JSON/tables)."""
-        return [
-            {
-                "n_stages": int(self.n_stages[i]),
-                "plate_mass_kg": float(self.plate_mass_kg[i]),
-                "total_mass_kg": float(self.total_mass_kg[i]),
-                "feasible": bool(self.feasible[i]),
-                "passes": bool(self.passes[i]),
-                "margin_db": float(self.margin_db[i]),
-                "isolation_frequency_hz": float(self.isolation_frequency_hz[i]),
-                "resonance_hz": float(self.resonance_hz[i]),
-                "best": i == self.best_index,
-            }
-            for i in range(len(self))
-        ]
+        """One plain dict per design (for CSV/JSON/tables), its rubber named."""
+        return search_records(self, (("rubber", "rubber_labels", str),) + SEARCH_RECORD_COLUMNS)
 
 
 def top_log10_magnitude(n: int, plate_masses, head_mass_kg: float, rubber: RubberProperties, freq_hz) -> np.ndarray:
@@ -357,14 +415,17 @@ def design_search(
 
     Parameters
     ----------
-    rubber : RubberProperties, vis_core Rubber or mapping
-        The element: stiffness [N/m], damping [N·s/m], loss factor [-].
+    rubber : RubberProperties, vis_core Rubber or mapping, or a list of them
+        The element: stiffness [N/m], damping [N·s/m], loss factor [-]. A list (up to
+        :data:`MAX_RUBBERS`, e.g. ``list(vc.MATERIALS.values())``) searches every n × plate
+        mass on each rubber; the result's ``rubber_index`` and ``rubber_labels`` say which.
     requirement : AttenuationRequirement or GapNoiseRequirement, optional
         Default ``AttenuationRequirement()``: 120 dB at and above 800 Hz.
     limits : DesignLimits, optional
         Default ``DesignLimits()``: 1–8 stages, ≤ 5 kg, plates 10 g – 1 kg.
     progress : callable(done, total), optional
-        Called after each n with the number of designs evaluated so far and the total.
+        Called after each n (of each rubber) with the number of designs evaluated so far and
+        the total.
     within : (Chain, int), optional
         Search the stack at that position of a whole isolation chain, every other item held
         fixed (:func:`vis_core.chain_search.stack_search_in_chain`); the requirement then
@@ -374,38 +435,77 @@ def design_search(
     -------
     DesignSearchResult
     """
+    rubs = as_rubbers(rubber)
     if within is not None:
         from .chain_search import stack_search_in_chain
 
-        return stack_search_in_chain(rubber, requirement, limits, within, progress)
-    rub = as_rubber(rubber)
+        if len(rubs) > 1:
+            raise StackValueError("rubber", f"{len(rubs)} rubbers", "one rubber with within=(chain, position)")
+        return stack_search_in_chain(rubs[0], requirement, limits, within, progress)
     req = AttenuationRequirement() if requirement is None else requirement
     lim = DesignLimits() if limits is None else limits
     if not isinstance(lim, DesignLimits):
         raise StackValueError("limits", limits, "a DesignLimits")
     if progress is not None and not callable(progress):
         raise StackValueError("progress", progress, "None or a callable(done, total)")
+    if not isinstance(req, (AttenuationRequirement, GapNoiseRequirement)):
+        raise StackValueError("requirement", requirement, "an AttenuationRequirement or a GapNoiseRequirement")
     masses = lim.plate_masses()
     n_values = np.arange(lim.min_stages, lim.max_stages + 1)
+    total = len(rubs) * n_values.size * masses.size
+    parts = []
+    for r_i, rub in enumerate(rubs):
+        done = r_i * n_values.size * masses.size
+        step = None if progress is None else (lambda d, _t, done=done: progress(done + d, total))
+        parts.append(_search_one_rubber(rub, req, lim, masses, n_values, step))
+    n_arr, m_arr, margin, iso, peak = (np.concatenate([p[j] for p in parts]) for j in range(5))
+    n_arr = n_arr.astype(int)
+    rubber_index = np.repeat(np.arange(len(rubs)), n_values.size * masses.size)
+    level = parts[0][5]
+    total_mass = n_arr * m_arr + lim.head_mass_kg
+    feasible = total_mass <= lim.max_total_mass_kg * (1 + 1e-12)
+    passes = feasible & (margin >= 0)
+    best = None
+    if passes.any():
+        idx = np.nonzero(passes)[0]
+        order = np.lexsort((rubber_index[idx], n_arr[idx], total_mass[idx]))
+        best = int(idx[order[0]])
+    return DesignSearchResult(
+        n_stages=n_arr,
+        plate_mass_kg=m_arr,
+        total_mass_kg=total_mass,
+        feasible=feasible,
+        passes=passes,
+        margin_db=margin,
+        isolation_frequency_hz=iso,
+        isolation_db=float(level),
+        resonance_hz=peak,
+        best_index=best,
+        requirement=req.describe(),
+        rubber=rubs[0],
+        head_mass_kg=lim.head_mass_kg,
+        rubbers=rubs,
+        rubber_index=rubber_index,
+    )
 
+
+def _search_one_rubber(rub: Rubber, req, lim: DesignLimits, masses: np.ndarray, n_values: np.ndarray, progress):
+    """(n, plate mass, margin, isolation frequency, main peak) arrays over n × masses, and the
+    isolation level, for one rubber (:func:`design_search`)."""
     extra: tuple[float, ...]
     if isinstance(req, AttenuationRequirement):
         base = _attenuation_grid(rub, lim, req)
         level = -req.attenuation_db
         extra = (req.freq_hz,)
-    elif isinstance(req, GapNoiseRequirement):
+    else:
         floor = req.floor
         base = default_frequency_grid(floor.freq_hz[0], floor.freq_hz[-1], POINTS_PER_DECADE)
         base = np.unique(np.concatenate([base, floor.freq_hz]))
         level = -120.0
         extra = ()
-    else:
-        raise StackValueError("requirement", requirement, "an AttenuationRequirement or a GapNoiseRequirement")
-    description = req.describe()
     _v.check_grid_size(
         "plate masses × frequencies", masses.size * (base.size + lim.max_stages * MODAL_POINTS + len(extra))
     )
-
     total = n_values.size * masses.size
     out_n, out_m, out_margin, out_iso, out_peak = [], [], [], [], []
     done = 0
@@ -435,30 +535,5 @@ def design_search(
         done += masses.size
         if progress is not None:
             progress(done, total)
-
-    n_arr = np.concatenate(out_n).astype(int)
-    m_arr = np.concatenate(out_m)
-    total_mass = n_arr * m_arr + lim.head_mass_kg
-    feasible = total_mass <= lim.max_total_mass_kg * (1 + 1e-12)
-    margin = np.concatenate(out_margin)
-    passes = feasible & (margin >= 0)
-    best = None
-    if passes.any():
-        idx = np.nonzero(passes)[0]
-        order = np.lexsort((n_arr[idx], total_mass[idx]))
-        best = int(idx[order[0]])
-    return DesignSearchResult(
-        n_stages=n_arr,
-        plate_mass_kg=m_arr,
-        total_mass_kg=total_mass,
-        feasible=feasible,
-        passes=passes,
-        margin_db=margin,
-        isolation_frequency_hz=np.concatenate(out_iso),
-        isolation_db=float(level),
-        resonance_hz=np.concatenate(out_peak),
-        best_index=best,
-        requirement=description,
-        rubber=rub,
-        head_mass_kg=lim.head_mass_kg,
-    )
+    cat = [np.concatenate(x) for x in (out_n, out_m, out_margin, out_iso, out_peak)]
+    return (*cat, level)

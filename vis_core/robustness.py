@@ -70,7 +70,7 @@ from .design_space import (
     DesignLimits,
     DesignSearchResult,
     GapNoiseRequirement,
-    as_rubber,
+    as_rubbers,
 )
 from .errors import StackValueError
 from .floor import FloorSpectrum, criterion_spectrum
@@ -948,8 +948,9 @@ def robust_design_search(
 
     Parameters
     ----------
-    rubber : RubberProperties, vis_core Rubber or mapping
-        The element's nominal K [N/m], C [N·s/m], η [-].
+    rubber : RubberProperties, vis_core Rubber or mapping, or a list of them
+        The element's nominal K [N/m], C [N·s/m], η [-]; a list searches each (every rubber
+        sees the same relative draws, so materials are compared on the same spread).
     spread : ParameterSpread, optional
         Default 10 % on K, 20 % on C/η, normal.
     requirement : AttenuationRequirement or GapNoiseRequirement, optional
@@ -971,7 +972,7 @@ def robust_design_search(
     """
     from .design_space import design_search
 
-    rub = as_rubber(rubber)
+    rubs = as_rubbers(rubber)
     spread = ParameterSpread() if spread is None else spread
     if not isinstance(spread, ParameterSpread):
         raise StackValueError("spread", spread, "a vis_core.ParameterSpread")
@@ -980,22 +981,23 @@ def robust_design_search(
     if p_min > 1:
         raise StackValueError("min_probability", min_probability, "a probability in (0, 1], e.g. 0.95")
     s = _seed(seed)
-    nominal = design_search(rub, requirement, limits)
+    nominal = design_search(list(rubs), requirement, limits)
     req, settings = _requirement_and_settings(requirement, None, PAPER_HEAD_F0_HZ, DEFAULT_HEAD_Q, None, ())
     lim = DesignLimits() if limits is None else limits
     total = len(nominal)
     _v.check_grid_size("designs × draws", int(nominal.feasible.sum()) * n_draws)
     prob = np.full(total, np.nan)
     tasks, where = [], []
-    for n in np.unique(nominal.n_stages):
-        idx = np.nonzero((nominal.n_stages == n) & nominal.feasible)[0]
-        if idx.size == 0:
-            continue
-        masses = np.repeat(nominal.plate_mass_kg[idx, None], int(n), axis=1)
-        masses[:, -1] += nominal.head_mass_kg
-        for j in range(_n_chunks(n_draws)):
-            tasks.append((masses, rub, spread, s, j, n_draws, lim.max_stages, settings))
-            where.append(idx)
+    for r_i, rub in enumerate(rubs):
+        for n in np.unique(nominal.n_stages):
+            idx = np.nonzero((nominal.n_stages == n) & nominal.feasible & (nominal.rubber_index == r_i))[0]
+            if idx.size == 0:
+                continue
+            masses = np.repeat(nominal.plate_mass_kg[idx, None], int(n), axis=1)
+            masses[:, -1] += nominal.head_mass_kg
+            for j in range(_n_chunks(n_draws)):
+                tasks.append((masses, rub, spread, s, j, n_draws, lim.max_stages, settings))
+                where.append(idx)
     parts = _map_chunks(_search_chunk, tasks, scheduler)
     counts = np.zeros(total)
     for idx, part in zip(where, parts):
@@ -1013,7 +1015,7 @@ def robust_design_search(
     best = None
     if meets.any():
         i = np.nonzero(meets)[0]
-        best = int(i[np.lexsort((nominal.n_stages[i], nominal.total_mass_kg[i]))[0]])
+        best = int(i[np.lexsort((nominal.rubber_index[i], nominal.n_stages[i], nominal.total_mass_kg[i]))[0]])
     fi = np.nonzero(feasible)[0]
     ranking = fi[np.lexsort((nominal.total_mass_kg[fi], -p[fi]))]
     return RobustDesignSearchResult(

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+import vis_core as vc
 from vis_core import budget as bd
 from vis_core import design_space as ds
 from vis_core.errors import StackValueError
@@ -125,3 +126,42 @@ def test_rubber_inputs_and_validation():
         ds.design_search(VITON, progress=3)
     with pytest.raises(StackValueError, match="floor"):
         ds.GapNoiseRequirement(floor=1.0)
+
+
+def test_several_rubbers_are_the_single_searches_side_by_side():
+    """A list of rubbers gives each rubber's own search, in order, and the lightest passing of all."""
+    rubbers = list(vc.MATERIALS.values())
+    lim = ds.DesignLimits(max_stages=6, min_stages=3, max_total_mass_kg=3.0, plate_mass_range_kg=(0.02, 0.5), n_plate_masses=6)
+    both = ds.design_search(rubbers, ds.AttenuationRequirement(800.0, 120.0), lim)
+    alone = [ds.design_search(r, ds.AttenuationRequirement(800.0, 120.0), lim) for r in rubbers]
+    assert len(both) == sum(len(a) for a in alone) and both.rubbers == tuple(rubbers)
+    for key in ("n_stages", "plate_mass_kg", "margin_db", "isolation_frequency_hz", "resonance_hz", "passes"):
+        np.testing.assert_array_equal(getattr(both, key), np.concatenate([getattr(a, key) for a in alone]))
+    np.testing.assert_array_equal(both.rubber_index, np.repeat([0, 1], len(alone[0])))
+    masses = [a.total_mass_kg[a.best_index] for a in alone if a.best_index is not None]
+    assert both.best_index is not None and both.total_mass_kg[both.best_index] == min(masses)
+    i = len(alone[0]) + 3  # a design on the second rubber builds its stack with that rubber
+    assert both.stack(i).loss_factors[0] == rubbers[1].loss_factor and both.stack(i).dampings[0] == rubbers[1].damping
+    rec = both.to_records()[i]
+    assert rec["rubber"] == rubbers[1].name and rec["n_stages"] == both.n_stages[i]
+    assert ds.design_search(rubbers[0], None, lim).to_records()[0]["rubber"] == rubbers[0].name
+    assert ds.rubber_label(ds.RubberProperties(2e4, 1.0)) == "K 2e+04 N/m, C 1 N·s/m, η 0"
+    seen = []
+    ds.design_search(rubbers, None, lim, progress=lambda done, total: seen.append((done, total)))
+    assert seen[-1] == (len(both), len(both)) and all(b[0] > a[0] for a, b in zip(seen, seen[1:]))
+    with pytest.raises(StackValueError, match="rubber"):
+        ds.design_search([rubbers[0]] * (ds.MAX_RUBBERS + 1), None, lim)
+    with pytest.raises(StackValueError, match="rubber"):
+        ds.design_search(rubbers, None, lim, within=(vc.Chain([vc.paper_case("fig6").stack]), 0))
+
+
+def test_robust_search_over_several_rubbers_is_each_rubbers_own():
+    from vis_core.robustness import ParameterSpread, robust_design_search
+
+    rubbers = list(vc.MATERIALS.values())
+    lim = ds.DesignLimits(max_stages=7, min_stages=6, n_plate_masses=5)
+    both = robust_design_search(rubbers, ParameterSpread(10, 20), limits=lim, draws=200, seed=4)
+    alone = [robust_design_search(r, ParameterSpread(10, 20), limits=lim, draws=200, seed=4) for r in rubbers]
+    # the same seed gives every rubber the same relative draws: each half is that rubber's search
+    np.testing.assert_array_equal(both.probability, np.concatenate([a.probability for a in alone]))
+    assert both.to_records()[len(alone[0])]["rubber"] == rubbers[1].name
