@@ -1,4 +1,8 @@
-"""Inputs of the design search (vis_core.design_search): the rubber, the limits, the requirement.
+"""Inputs of the design search (vis_core.design_search): the rubbers, the limits, the requirement.
+
+The rubber is one choice (a material, the current design's element, the measured one, or custom
+K/C/η); "also search" adds any of the materials with a published source (vis_core.MATERIALS), so
+that one search compares them: every n × plate mass on each rubber.
 
 Units: SI (kg, N/m, N·s/m, Hz); the gap-noise target in pm, attenuation in dB.
 """
@@ -14,6 +18,10 @@ from stm_vis_app.parts import Field, Part
 
 #: Rubber choices of the design search (measured = from the Rubber tab).
 RUBBER_CHOICES = ("viton (paper: K 8.12e4, C 3.5)", "viton hysteretic (η 0.3)", "current design", "measured", "custom")
+#: Materials with a published source that "also search" can add: vis_core.MATERIALS key → label.
+MATERIAL_CHOICES = {"viton_toroidal_oliva1992": RUBBER_CHOICES[0], "viton_ligo_hysteretic": RUBBER_CHOICES[1]}
+#: The rubber choice that is each material (so that choosing it and also searching it counts once).
+_MATERIAL_OF_CHOICE = {label: key for key, label in MATERIAL_CHOICES.items()}
 REQUIREMENTS = ("attenuation", "gap noise")
 MAX_SEARCH_POINTS = 400  # plate masses tried (the search is masses × stages × ~4000 frequencies)
 
@@ -24,6 +32,7 @@ class SearchInputs(Part):
     KEY = "search"
     FIELDS = {
         "rubber": Field("rubber", url="s_rubber"),
+        "materials": Field("also search", url="s_mat", max_chars=200),
         "stiffness": Field("K of the rubber", "N/m", url="s_K"),
         "damping": Field("C of the rubber", "N·s/m", url="s_C"),
         "loss_factor": Field("η of the rubber", url="s_eta"),
@@ -43,6 +52,7 @@ class SearchInputs(Part):
     }
 
     rubber = param.Selector(default=RUBBER_CHOICES[0], objects=list(RUBBER_CHOICES))
+    materials = param.String("", doc="Materials searched as well as the rubber: vis_core.MATERIALS keys, comma-separated.")
     stiffness = param.Number(8.12e4, bounds=(1.0, 1e6), doc="K [N/m] (custom rubber).")
     damping = param.Number(3.5, bounds=(0.0, 1e5), doc="C [N·s/m] (custom rubber).")
     loss_factor = param.Number(0.0, bounds=(0.0, 10.0), doc="η [-] (custom rubber).")
@@ -60,6 +70,13 @@ class SearchInputs(Part):
     head_q = param.Number(10.0, bounds=HEAD_Q_BOUNDS)
     target_pm = param.Number(1.0, bounds=TARGET_PM_BOUNDS)
 
+    def coerce(self, name: str, value):
+        if name == "materials":  # a list (the check boxes) or "key,key" (links, files), bounded
+            text = value if isinstance(value, (list, tuple)) and len(value) <= len(MATERIAL_CHOICES) else \
+                super().coerce(name, value)
+            return ",".join(material_keys(text))
+        return super().coerce(name, value)
+
     def check(self, clean: dict) -> None:
         lo = clean.get("plate_min_kg", self.plate_min_kg)
         hi = clean.get("plate_max_kg", self.plate_max_kg)
@@ -67,25 +84,30 @@ class SearchInputs(Part):
             raise InputError("plate mass range", f"{shown(lo)} to {shown(hi)} kg", "a lightest plate below the heaviest")
 
     def rubber_properties(self, design_stack=None, measured=None) -> vc.RubberProperties:
-        """The rubber searched with: a material, the design's element, a measurement, or custom."""
+        """The rubber searched with: a material, the design's element, a measurement, or custom
+        (named by its choice, the name the results show)."""
         choice = self.rubber
-        if choice == RUBBER_CHOICES[0]:
-            r = vc.MATERIALS["viton_toroidal_oliva1992"]
-            return vc.RubberProperties(r.stiffness, r.damping, r.loss_factor)
-        if choice == RUBBER_CHOICES[1]:
-            r = vc.MATERIALS["viton_ligo_hysteretic"]
-            return vc.RubberProperties(r.stiffness, r.damping, r.loss_factor)
+        if choice in _MATERIAL_OF_CHOICE:
+            return _material(_MATERIAL_OF_CHOICE[choice])
         if choice == "current design":
             if design_stack is None:
                 raise InputError("rubber", choice, "a design to take the rubber from")
             s = design_stack
-            return vc.RubberProperties(float(s.stiffnesses[-1]), float(s.dampings[-1]), float(s.loss_factors[-1]))
+            return vc.RubberProperties(float(s.stiffnesses[-1]), float(s.dampings[-1]), float(s.loss_factors[-1]),
+                                       name="current design")
         if choice == "measured":
             if not measured:
                 raise InputError("rubber", "measured", "a measurement: upload force–deflection and ring-down "
                                  "files in the Rubber tab first")
-            return vc.RubberProperties(measured["stiffness"], measured.get("damping", 0.0), measured.get("loss_factor", 0.0))
-        return vc.RubberProperties(self.stiffness, self.damping, self.loss_factor)
+            return vc.RubberProperties(measured["stiffness"], measured.get("damping", 0.0), measured.get("loss_factor", 0.0),
+                                       name="measured")
+        return vc.RubberProperties(self.stiffness, self.damping, self.loss_factor, name="custom")
+
+    def rubbers(self, design_stack=None, measured=None) -> list[vc.RubberProperties]:
+        """Every rubber searched: the rubber, then each material of "also search" not already it."""
+        first = self.rubber_properties(design_stack, measured)
+        chosen = _MATERIAL_OF_CHOICE.get(self.rubber)
+        return [first] + [_material(k) for k in material_keys(self.materials) if k != chosen]
 
     def limits(self) -> vc.DesignLimits:
         return vc.DesignLimits(
@@ -99,3 +121,23 @@ class SearchInputs(Part):
             return vc.AttenuationRequirement(freq_hz=self.attenuation_hz, attenuation_db=self.attenuation_db)
         return vc.GapNoiseRequirement(floor=floor_for_criterion(self.criterion), head_f0_hz=self.head_f0_hz,
                                       head_q=self.head_q, target_m=self.target_pm * 1e-12)
+
+
+def material_keys(text) -> list[str]:
+    """The material keys of an "also search" value ("key,key", or a list), in the list's order;
+    InputError naming a key that is not one of MATERIAL_CHOICES."""
+    items = text if isinstance(text, (list, tuple)) else str(text).split(",")
+    keys = []
+    for item in items:
+        key = str(item).strip()
+        if not key:
+            continue
+        if key not in MATERIAL_CHOICES:
+            raise InputError("also search", key, f"materials among {', '.join(MATERIAL_CHOICES)}")
+        keys.append(key)
+    return [k for k in MATERIAL_CHOICES if k in keys]
+
+
+def _material(key: str) -> vc.RubberProperties:
+    r = vc.MATERIALS[key]
+    return vc.RubberProperties(r.stiffness, r.damping, r.loss_factor, name=MATERIAL_CHOICES[key], source=r.source)

@@ -1,10 +1,14 @@
 """Design search: the lightest uniform stack meeting a requirement (vis_core.design_search).
 
 Inputs: the rubber (paper's viton, hysteretic viton, the current design's, the measured one, or
-custom K/C/η), limits (stages, total mass, plate mass range, head mass) and the requirement
+custom K/C/η), "also search" (the materials with a published source, so that one search compares
+rubbers), limits (stages, total mass, plate mass range, head mass) and the requirement
 (attenuation at and above a frequency, or gap noise under a floor class with a given head).
-The trade-off plot shows every design tried as total mass against isolation frequency, pass /
-fail coloured, with the lightest passing design marked; one click loads it into the design.
+The trade-off plot shows every design tried as total mass against what the requirement judges
+(the isolation frequency, or the gap rms in gap-noise mode), the requirement as a line, pass /
+fail coloured, one marker per rubber, each band of designs labelled with its n, and the lightest
+passing design marked; a table gives each rubber's lightest passing design; one click loads the
+lightest of all into the design.
 
 Work bounded per session and per worker: one search at a time per session; at most
 ``STM_VIS_MAX_SEARCHES`` per worker process (stm_vis_app/scheduler.py), beyond which the button
@@ -28,7 +32,7 @@ from functools import partial
 
 import numpy as np
 import panel as pn
-from bokeh.models import CDSView, ColumnDataSource, GroupFilter, HoverTool, Label
+from bokeh.models import CDSView, ColumnDataSource, GroupFilter, HoverTool, Label, LabelSet, Legend, LegendItem, LogTicker, Span
 from bokeh.plotting import figure
 
 import vis_core as vc
@@ -39,7 +43,7 @@ from stm_vis_app.floor_inputs import CRITERIA
 from stm_vis_app.rubber_inputs import measured_of
 from stm_vis_app.safety import safe
 from stm_vis_app.scheduler import MAX_SEARCHES
-from stm_vis_app.search_inputs import RUBBER_CHOICES, SearchInputs
+from stm_vis_app.search_inputs import MATERIAL_CHOICES, RUBBER_CHOICES, SearchInputs, material_keys
 from stm_vis_app.views.budget import CSS, fmt_hz
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
@@ -49,34 +53,91 @@ log = logging.getLogger("stm_vis.app")
 #: Searches of all sessions of the process share these threads (one per search slot).
 EXECUTOR = ThreadPoolExecutor(max_workers=MAX_SEARCHES, thread_name_prefix="stm-vis-search")
 PASS_COLOR, FAIL_COLOR, INFEASIBLE_COLOR, BEST_COLOR = "#1a7f37", "#cf222e", "#bbbbbb", "#f2a900"
-#: Searches costlier than this (plate masses × Σ stages; the default search is 2 160, ~0.2 s)
-#: run in a child process. Smaller ones run in a thread: a child process costs ~2 s to start the first time.
+#: Searches costlier than this (plate masses × Σ stages × rubbers; the default search is 2 160,
+#: ~0.2 s) run in a child process. Smaller ones run in a thread: a child process costs ~2 s to
+#: start the first time.
 PROCESS_COST = 10_000
+#: One marker per rubber searched, in the order of the search (the rubber, then "also search").
+RUBBER_MARKERS = ("circle", "triangle", "square")
+RUBBER_MARKER_SYMBOLS = ("●", "▲", "■")
 
 
 class SearchCancelled(RuntimeError):
     """The session ended while its search ran."""
 
 
-def search_cost(limits: vc.DesignLimits) -> int:
+def search_cost(limits: vc.DesignLimits, rubbers: int = 1) -> int:
     stages = range(limits.min_stages, limits.max_stages + 1)
-    return limits.n_plate_masses * sum(stages)
+    return limits.n_plate_masses * sum(stages) * rubbers
 
 
-def points_for(result: vc.DesignSearchResult) -> dict:
+def x_of(result: vc.DesignSearchResult, requirement) -> tuple[np.ndarray, str]:
+    """What the trade-off plot puts on x: the gap rms [pm] for a gap-noise requirement (from the
+    margin: rms = target·10^(−margin/20)), else the isolation frequency [Hz]; and the axis label."""
+    if isinstance(requirement, vc.GapNoiseRequirement):
+        with np.errstate(over="ignore", invalid="ignore"):
+            rms = requirement.target_m * 1e12 * 10.0 ** (-np.asarray(result.margin_db, dtype=float) / 20.0)
+        label = f"gap rms [pm] on {requirement.floor.label.split(':')[0]} (target {requirement.target_m * 1e12:g} pm)"
+        return np.where(np.isfinite(rms) & (rms > 0), rms, np.nan), label
+    return (np.asarray(result.isolation_frequency_hz, dtype=float),
+            f"isolation frequency [Hz]: |T| stays below {result.isolation_db:g} dB above it")
+
+
+def points_for(result: vc.DesignSearchResult, requirement=None) -> dict:
     """Columns of the trade-off plot, one row per design tried."""
     status = np.where(result.passes, "passes", np.where(result.feasible, "fails", "too heavy"))
     color = np.where(result.passes, PASS_COLOR, np.where(result.feasible, FAIL_COLOR, INFEASIBLE_COLOR))
+    x, _ = x_of(result, requirement)
+    gap = isinstance(requirement, vc.GapNoiseRequirement)
+    ri = np.asarray(result.rubber_index, dtype=int)
     return dict(
+        x=x,
         iso=np.asarray(result.isolation_frequency_hz, dtype=float),
+        gap=x if gap else np.full(len(result), np.nan),
         mass=np.asarray(result.total_mass_kg, dtype=float),
         n=np.asarray(result.n_stages, dtype=int),
         plate=np.asarray(result.plate_mass_kg, dtype=float),
         margin=np.asarray(result.margin_db, dtype=float),
         status=status.tolist(),
         color=color.tolist(),
+        rubber=list(result.rubber_labels),
+        marker=[RUBBER_MARKERS[i % len(RUBBER_MARKERS)] for i in ri],
     )
 
+
+def band_labels_for(result: vc.DesignSearchResult, requirement=None) -> dict:
+    """One "n = k" label per band of designs (one n on one rubber), at the band's heaviest design
+    within the mass limit (its lightest design if none is): the bands' upper ends are apart in mass."""
+    x, _ = x_of(result, requirement)
+    xs, ys, texts = [], [], []
+    for r_i in range(len(result.rubbers)):
+        for n in np.unique(result.n_stages):
+            band = np.nonzero((result.n_stages == n) & (result.rubber_index == r_i) & np.isfinite(x))[0]
+            if band.size == 0:
+                continue
+            ok = band[result.feasible[band]]
+            j = int(ok[np.argmax(result.total_mass_kg[ok])]) if ok.size else int(band[np.argmin(result.total_mass_kg[band])])
+            xs.append(float(x[j]))
+            ys.append(float(result.total_mass_kg[j]))
+            texts.append(f"n = {int(n)}")
+    return dict(x=xs, mass=ys, text=texts)
+
+
+def rubber_rows(result: vc.DesignSearchResult) -> list[dict]:
+    """Per rubber searched: its marker, name, constants and lightest passing design (or the closest)."""
+    rows = []
+    for r_i, rub in enumerate(result.rubbers):
+        mine = result.rubber_index == r_i
+        ok = np.nonzero(mine & result.passes)[0]
+        feas = np.nonzero(mine & result.feasible)[0]
+        row = dict(symbol=RUBBER_MARKER_SYMBOLS[r_i % len(RUBBER_MARKER_SYMBOLS)], name=vc.design_space.rubber_label(rub),
+                   rubber=rub, passes=int(ok.size), best=None, closest=None)
+        if ok.size:
+            row["best"] = int(ok[np.lexsort((result.n_stages[ok], result.total_mass_kg[ok]))[0]])
+        elif feas.size:
+            row["closest"] = int(feas[np.argmax(result.margin_db[feas])])
+        rows.append(row)
+    return rows
 
 
 @register_view
@@ -104,6 +165,9 @@ class SearchView(View):
         half = dict(width=145, margin=(2, 4, 2, 8))
         self.widgets = {
             "rubber": w.Select(label="rubber", options=list(RUBBER_CHOICES), value=s.rubber, css_classes=["ctl-search-rubber"], **box),
+            "materials": w.CheckBoxGroup(options={label: key for key, label in MATERIAL_CHOICES.items()},
+                                         value=material_keys(s.materials), inline=False, css_classes=["ctl-search-materials"],
+                                         **box),
             "stiffness": w.FloatInput(label="K [N/m]", value=s.stiffness, css_classes=["ctl-search-k"], **half),
             "damping": w.FloatInput(label="C [N·s/m]", value=s.damping, css_classes=["ctl-search-c"], **half),
             "loss_factor": w.FloatInput(label="η", value=s.loss_factor, css_classes=["ctl-search-eta"], **half),
@@ -128,7 +192,10 @@ class SearchView(View):
             "head_f0_hz": w.FloatInput(label="head f0 [Hz]", value=s.head_f0_hz, css_classes=["ctl-search-head-f0"], **half),
             "head_q": w.FloatInput(label="head Q", value=s.head_q, css_classes=["ctl-search-head-q"], **half),
         }
-        self.bindings: dict[str, Binding] = {name: field_binding(widget, s, name) for name, widget in self.widgets.items()}
+        self.bindings: dict[str, Binding] = {name: field_binding(widget, s, name) for name, widget in self.widgets.items()
+                                             if name != "materials"}
+        self.bindings["materials"] = field_binding(self.widgets["materials"], s, "materials", from_state=material_keys,
+                                                   same=lambda a, b: list(a) == list(b))
         self.run_button = w.Button(label="Run search", color="primary", css_classes=["btn-run-search"], **box)
         self.load_best = w.Button(label="Load the lightest passing design", color="success", disabled=True,
                                   css_classes=["btn-load-best"], **box)
@@ -142,6 +209,7 @@ class SearchView(View):
         self._watcher = s.param.watch(lambda *e: self.message.show(s.error), ["error", "error_count"])
         self._build_figure()
         self.result: vc.DesignSearchResult | None = None
+        self.requirement = None  # of the search started last (the plot's x depends on it)
         self.run_state = "idle"  # idle | running | done | failed
         self.runs = 0
         self.seconds = 0.0
@@ -151,29 +219,52 @@ class SearchView(View):
 
     def _build_figure(self) -> None:
         self.src = ColumnDataSource(points_for_empty(), name="search-points-src")
-        self.best_src = ColumnDataSource(dict(iso=[], mass=[]), name="search-best-src")
-        self.fig = figure(name="search-fig", height=420, x_axis_type="log", y_axis_type="log", sizing_mode="stretch_width",
-                          tools="pan,wheel_zoom,box_zoom,reset,save,tap", x_axis_label="isolation frequency [Hz]",
-                          y_axis_label="total mass (plates + head) [kg]", min_border_left=70)
+        self.best_src = ColumnDataSource(dict(x=[], mass=[]), name="search-best-src")
+        self.band_src = ColumnDataSource(dict(x=[], mass=[], text=[]), name="search-band-labels-src")
+        self.fig = figure(name="search-fig", height=440, x_axis_type="log", y_axis_type="log", sizing_mode="stretch_width",
+                          tools="pan,wheel_zoom,box_zoom,reset,save,tap", x_axis_label=x_label_for(None),
+                          y_axis_label="total mass (plates + head) [kg]", min_border_left=70, min_border_right=16)
         self.fig.title.text = "Trade-off: every design tried (n stages × plate mass)"
+        for axis in (self.fig.xaxis[0], self.fig.yaxis[0]):  # decades only, with unlabelled minor ticks between
+            axis.ticker = LogTicker(desired_num_ticks=5, mantissas=[1])
         # One renderer per status over the same source (a legend grouped in the browser by a column,
-        # legend_field, failed to paint when the source grew in the same message as other changes).
-        pts = [self.fig.scatter("iso", "mass", source=self.src, view=CDSView(filter=GroupFilter(column_name="status", group=g)),
-                                color=c, size=6, alpha=0.75, legend_label=g)
+        # legend_field, failed to paint when the source grew in the same message as other changes);
+        # the marker is a column: one shape per rubber.
+        pts = [self.fig.scatter("x", "mass", source=self.src, view=CDSView(filter=GroupFilter(column_name="status", group=g)),
+                                color=c, size=6, alpha=0.75, marker="marker")
                for g, c in (("passes", PASS_COLOR), ("fails", FAIL_COLOR), ("too heavy", INFEASIBLE_COLOR))]
-        self.fig.scatter("iso", "mass", source=self.best_src, marker="star", size=22, color=BEST_COLOR, line_color="#5c4400",
-                         line_width=1.5, legend_label="lightest passing")
+        best = self.fig.scatter("x", "mass", source=self.best_src, marker="star", size=22, color=BEST_COLOR,
+                                line_color="#5c4400", line_width=1.5)
+        self.fig.add_layout(LabelSet(x="x", y="mass", text="text", source=self.band_src, x_offset=6, y_offset=2,
+                                     text_font_size="9pt", text_color="#24292f", background_fill_color="white",
+                                     background_fill_alpha=0.7, name="search-band-labels"))
+        self.req_line = Span(location=1.0, dimension="height", line_color="#1f3b73", line_dash="dashed", line_width=1.5,
+                             visible=False)
+        self.fig.add_layout(self.req_line)
         self.best_label = Label(x=1, y=1, text="", text_font_size="10pt", text_color="#5c4400", x_offset=12, y_offset=-4,
                                 background_fill_color="white", background_fill_alpha=0.8, visible=False)
         self.fig.add_layout(self.best_label)
-        self.fig.add_tools(HoverTool(renderers=pts, tooltips=[("design", "n = @n, plate @plate{0.000} kg"),
+        self.fig.add_tools(HoverTool(renderers=pts, tooltips=[("design", "n = @n, plate @plate{0.000} kg"), ("rubber", "@rubber"),
                                                                  ("total mass", "@mass{0.000} kg"), ("isolation", "@iso{0,0.0} Hz"),
+                                                                 ("gap rms", "@gap{0.00} pm"),
                                                                  ("margin", "@margin{+0.0} dB"), ("", "@status")]))
-        self.fig.legend.location = "top_right"
-        self.fig.legend.label_text_font_size = "9pt"
+        # Legends below the plot, never over the designs: status colours, then one marker per rubber
+        # (stand-in renderers with no data; their labels and visibility follow the search).
+        status_items = [LegendItem(label=g, renderers=[r]) for g, r in zip(("passes", "fails", "too heavy"), pts)]
+        status_items.append(LegendItem(label="lightest passing", renderers=[best]))
+        self.rubber_keys = [self.fig.scatter([], [], marker=m, size=8, color="#57606a") for m in RUBBER_MARKERS]
+        self.rubber_items = [LegendItem(label=f"rubber {i + 1}", renderers=[r], visible=False)
+                             for i, r in enumerate(self.rubber_keys)]
+        for legend in (Legend(items=status_items), Legend(items=self.rubber_items, name="search-rubber-legend")):
+            legend.orientation = "horizontal"
+            legend.label_text_font_size = "9pt"
+            legend.margin = 2
+            legend.padding = 4
+            legend.border_line_alpha = 0
+            legend.click_policy = "none"
+            self.fig.add_layout(legend, "below")
         self.fig.toolbar.logo = None
         self.plot_pane = pn.Column(pn.pane.Bokeh(self.fig, sizing_mode="stretch_width"), css_classes=["plot-search"], sizing_mode="stretch_width")
-
 
     # -- inputs --------------------------------------------------------------------------------------
     def measured(self):
@@ -210,11 +301,11 @@ class SearchView(View):
 
     # -- running -------------------------------------------------------------------------------------
     def _job(self):
-        """(rubber, requirement, limits) from the current inputs; InputError if not possible."""
+        """(rubbers, requirement, limits) from the current inputs; InputError if not possible."""
         s = self.inputs_part
         try:
-            rubber = s.rubber_properties(self.state.design.stack, self.measured())
-            return rubber, s.requirement_object(), s.limits()
+            rubbers = s.rubbers(self.state.design.stack, self.measured())
+            return rubbers, s.requirement_object(), s.limits()
         except vc.StackValueError as exc:
             raise InputError(exc.parameter, exc.value, exc.valid) from None
 
@@ -231,6 +322,7 @@ class SearchView(View):
             return False
         doc = self.session.doc
         pool = self.session.scheduler.pool
+        self.requirement = job[1]
         if doc is not None and pool is not None and not pool.try_start_search(self):
             s.refuse("The server is busy with other users' searches; try again in a moment.")
             return False
@@ -254,7 +346,7 @@ class SearchView(View):
         return True
 
     def _search(self, job, progress, cancel: threading.Event | None = None):
-        rubber, req, limits = job
+        rubbers, req, limits = job
         t0 = time.perf_counter()
 
         def checked(done, total):
@@ -262,7 +354,7 @@ class SearchView(View):
                 raise SearchCancelled("the session ended")
             progress(done, total)
 
-        result = vc.design_search(rubber, req, limits, progress=checked)
+        result = vc.design_search(rubbers, req, limits, progress=checked)
         self.seconds = time.perf_counter() - t0
         return result
 
@@ -277,7 +369,7 @@ class SearchView(View):
                 self.session.scheduler.call_soon(partial(self._progress, done, total))
 
         try:
-            if search_cost(job[2]) > PROCESS_COST:
+            if search_cost(job[2], len(job[0])) > PROCESS_COST:
                 t0 = time.perf_counter()
                 result = search_worker.search_in_process(*job, progress=progress, cancelled=cancel.is_set)
                 self.seconds = time.perf_counter() - t0
@@ -317,15 +409,28 @@ class SearchView(View):
             self.result = result
             self.runs += 1
             self.run_state = "done"
-            self.src.data = points_for(result)
+            req = self.requirement
+            self.src.data = points_for(result, req)
+            self.band_src.data = band_labels_for(result, req)
+            x, label = x_of(result, req)
+            self.fig.xaxis[0].axis_label = label
+            gap = isinstance(req, vc.GapNoiseRequirement)
+            limit = (req.target_m * 1e12 if gap else req.freq_hz) if req is not None else None
+            self.req_line.update(location=limit if limit is not None else 1.0, visible=limit is not None)
+            several = len(result.rubbers) > 1
+            for i, item in enumerate(self.rubber_items):
+                item.visible = several and i < len(result.rubbers)
+                if i < len(result.rubbers):
+                    item.label = vc.design_space.rubber_label(result.rubbers[i])
             if result.best_index is not None:
                 i = result.best_index
-                iso, mass = float(result.isolation_frequency_hz[i]), float(result.total_mass_kg[i])
-                self.best_src.data = dict(iso=[iso], mass=[mass])
-                self.best_label.update(x=iso, y=mass, visible=True,
-                                       text=f"n = {int(result.n_stages[i])}, {result.plate_mass_kg[i] * 1e3:.3g} g plates, {mass:.3g} kg")
+                bx, mass = float(x[i]), float(result.total_mass_kg[i])
+                self.best_src.data = dict(x=[bx], mass=[mass])
+                on = f" on {result.rubber_labels[i]}" if several else ""
+                self.best_label.update(x=bx, y=mass, visible=True,
+                                       text=f"n = {int(result.n_stages[i])}, {result.plate_mass_kg[i] * 1e3:.3g} g plates{on}, {mass:.3g} kg")
             else:
-                self.best_src.data = dict(iso=[], mass=[])
+                self.best_src.data = dict(x=[], mass=[])
                 self.best_label.visible = False
             self.load_best.disabled = result.best_index is None
             self.run_button.disabled = False
@@ -340,7 +445,7 @@ class SearchView(View):
             self.inputs_part.refuse("No passing design to load: run a search that finds one first.")
             return False
         st = r.stack(r.best_index)
-        rub = r.rubber
+        rub = r.rubber_of(r.best_index)
         changes = dict(n=st.n, stiffness=rub.stiffness, damping=rub.damping, loss_factor=rub.loss_factor,
                        mass=float(r.plate_mass_kg[r.best_index]))
         if st.is_uniform:
@@ -360,28 +465,67 @@ class SearchView(View):
             body = "<div class='note'>Set the inputs and press <b>Run search</b>.</div>"
         else:
             n_pass = int(r.passes.sum())
-            head = (f"<div><b>{html.escape(r.requirement)}</b>; rubber K = {r.rubber.stiffness:.4g} N/m, "
-                    f"C = {r.rubber.damping:.3g} N·s/m, η = {r.rubber.loss_factor:.3g}. {len(r)} designs in "
+            on = (f"rubber {html.escape(vc.design_space.rubber_label(r.rubber))} (K = {r.rubber.stiffness:.4g} N/m, "
+                  f"C = {r.rubber.damping:.3g} N·s/m, η = {r.rubber.loss_factor:.3g})" if len(r.rubbers) == 1
+                  else f"{len(r.rubbers)} rubbers")
+            head = (f"<div><b>{html.escape(r.requirement)}</b>; {on}. {len(r)} designs in "
                     f"{self.seconds:.2f} s; {n_pass} pass.</div>")
+            attrs += f" data-rubbers='{len(r.rubbers)}'"
+            table = self._rubber_table(r) if len(r.rubbers) > 1 else ""
             if r.best_index is None:
                 ok = np.flatnonzero(r.feasible)
                 closest = ""
                 if ok.size:
                     j = int(ok[np.argmax(r.margin_db[ok])])
                     closest = (f" Closest within the mass limit: n = {int(r.n_stages[j])}, {r.plate_mass_kg[j] * 1e3:.4g} g "
-                               f"plates ({r.total_mass_kg[j]:.3g} kg), margin {r.margin_db[j]:+.1f} dB.")
-                body = head + f"<div class='fail'>No design within the limits meets the requirement.{closest}</div>"
+                               f"plates{self._on(r, j)} ({r.total_mass_kg[j]:.3g} kg), margin {r.margin_db[j]:+.1f} dB.")
+                body = head + table + f"<div class='fail'>No design within the limits meets the requirement.{closest}</div>"
             else:
                 i = r.best_index
                 attrs += (f" data-best-n='{int(r.n_stages[i])}' data-best-plate-kg='{r.plate_mass_kg[i]:.8g}'"
-                          f" data-best-total-kg='{r.total_mass_kg[i]:.8g}'")
-                body = head + (
+                          f" data-best-total-kg='{r.total_mass_kg[i]:.8g}'"
+                          f" data-best-rubber='{html.escape(r.rubber_labels[i], quote=True)}'")
+                body = head + table + (
                     f"<div class='pass'>Lightest passing: n = {int(r.n_stages[i])} stages of "
-                    f"{r.plate_mass_kg[i] * 1e3:.4g} g plates, total {r.total_mass_kg[i]:.4g} kg; "
-                    f"margin {r.margin_db[i]:+.1f} dB; isolation from {fmt_hz(float(r.isolation_frequency_hz[i]))} "
-                    f"(at {r.isolation_db:g} dB); main peak {fmt_hz(float(r.resonance_hz[i]))}.</div>")
+                    f"{r.plate_mass_kg[i] * 1e3:.4g} g plates{self._on(r, i)}, total {r.total_mass_kg[i]:.4g} kg; "
+                    f"margin {r.margin_db[i]:+.1f} dB; {self._judged(r, i)}; main peak {fmt_hz(float(r.resonance_hz[i]))}.</div>")
         self.summary.object = f"<div class='ftt' {attrs}>{body}</div>"
 
+
+    @staticmethod
+    def _on(r: vc.DesignSearchResult, i: int) -> str:
+        return f" on {html.escape(r.rubber_labels[i])}" if len(r.rubbers) > 1 else ""
+
+    def _judged(self, r: vc.DesignSearchResult, i: int) -> str:
+        """What the requirement judged for design i, in words."""
+        iso = f"isolation from {fmt_hz(float(r.isolation_frequency_hz[i]))} (at {r.isolation_db:g} dB)"
+        if isinstance(self.requirement, vc.GapNoiseRequirement):
+            return f"gap rms {x_of(r, self.requirement)[0][i]:.3g} pm; {iso}"
+        return iso
+
+    def _rubber_table(self, r: vc.DesignSearchResult) -> str:
+        """Each rubber's lightest passing design (or its closest one), one row per rubber."""
+        gap = isinstance(self.requirement, vc.GapNoiseRequirement)
+        x = x_of(r, self.requirement)[0]
+        rows = []
+        for row in rubber_rows(r):
+            rub = row["rubber"]
+            consts = f"K {rub.stiffness:.4g} N/m, C {rub.damping:.3g} N·s/m, η {rub.loss_factor:.3g}"
+            j = row["best"] if row["best"] is not None else row["closest"]
+            if j is None:
+                cells = "<td colspan='5'>none within the mass limit</td>"
+            else:
+                judged = f"{x[j]:.3g} pm" if gap else fmt_hz(float(r.isolation_frequency_hz[j]))
+                verdict = "<span class='pass'>lightest passing</span>" if row["best"] is not None else \
+                    "<span class='fail'>none passes</span>; closest"
+                cells = (f"<td>{verdict}</td><td class='num'>{int(r.n_stages[j])}</td>"
+                         f"<td class='num'>{r.plate_mass_kg[j] * 1e3:.4g} g</td><td class='num'>{r.total_mass_kg[j]:.4g} kg</td>"
+                         f"<td class='num'>{r.margin_db[j]:+.1f} dB, {judged}</td>")
+            rows.append(f"<tr><td>{row['symbol']} {html.escape(row['name'])}<div class='note'>{consts}; "
+                        f"{row['passes']} pass</div></td>{cells}</tr>")
+        what = "gap rms" if gap else "isolation"
+        return ("<table class='search-rubbers'><tr><th>rubber</th><th></th><th class='num'>n</th><th class='num'>plates</th>"
+                f"<th class='num'>total</th><th class='num'>margin, {what}</th></tr>{''.join(rows)}</table>")
 
     def panel(self) -> pn.Row:
         label = lambda t: pn.pane.HTML(f"<div style='font-weight:600;color:#1f3b73;margin-top:4px'>{t}</div>",  # noqa: E731
@@ -389,6 +533,7 @@ class SearchView(View):
         wd = self.widgets
         left = pn.Column(
             label("Rubber"), wd["rubber"], pn.Row(wd["stiffness"], wd["damping"]), wd["loss_factor"],
+            label("Also search (materials with a published source)"), wd["materials"],
             label("Limits"), pn.Row(wd["max_stages"], wd["max_total_mass_kg"]), pn.Row(wd["plate_min_kg"], wd["plate_max_kg"]),
             pn.Row(wd["n_plate_masses"], wd["head_mass_kg"]),
             label("Requirement"), wd["requirement"], pn.Row(wd["attenuation_db"], wd["attenuation_hz"]),
@@ -410,7 +555,14 @@ class SearchView(View):
 
 
 def points_for_empty() -> dict:
-    return dict(iso=[], mass=[], n=[], plate=[], margin=[], status=[], color=[])
+    return dict(x=[], iso=[], gap=[], mass=[], n=[], plate=[], margin=[], status=[], color=[], rubber=[], marker=[])
+
+
+def x_label_for(requirement) -> str:
+    """The x-axis label before any search: what the chosen requirement will judge."""
+    if isinstance(requirement, vc.GapNoiseRequirement):
+        return "gap rms [pm]"
+    return "isolation frequency [Hz]"
 
 
 register_tab(Tab("search", "Design search", order=20, parts=(SearchInputs,), layout=lambda views, session: views["search"].panel()))

@@ -112,6 +112,79 @@ def test_search_inputs_are_validated(search):
     assert not search.load_best_design()  # nothing searched yet
 
 
+def test_search_over_several_rubbers(search):
+    """The rubber and "also search" materials: one search, every design on each rubber, the points
+    marked by rubber, each band labelled with its n, a row per rubber, and "load" takes the best's rubber."""
+    s = search
+    assert s.inputs_part.submit(rubber="custom", stiffness=3e4, damping=2.0, max_stages=6, n_plate_masses=10)
+    s.widgets["materials"].value = ["viton_ligo_hysteretic", "viton_toroidal_oliva1992"]
+    assert s.inputs_part.materials == "viton_toroidal_oliva1992,viton_ligo_hysteretic"  # the list's own order
+    assert s.run()
+    r = s.result
+    assert [vc.design_space.rubber_label(x) for x in r.rubbers] == ["custom", RUBBER_CHOICES[0], RUBBER_CHOICES[1]]
+    ref = vc.design_search([vc.RubberProperties(3e4, 2.0), vc.MATERIALS["viton_toroidal_oliva1992"],
+                            vc.MATERIALS["viton_ligo_hysteretic"]], vc.AttenuationRequirement(),
+                           vc.DesignLimits(max_stages=6, n_plate_masses=10))
+    np.testing.assert_array_equal(r.margin_db, ref.margin_db)  # the same search through vis_core
+    d = s.src.data
+    assert len(d["x"]) == 3 * 6 * 10 and set(d["marker"]) == set(search_module.RUBBER_MARKERS)
+    assert d["rubber"][0] == "custom" and d["rubber"][-1] == RUBBER_CHOICES[1]
+    np.testing.assert_array_equal(d["x"], r.isolation_frequency_hz)  # attenuation: x is the isolation frequency
+    labels = s.band_src.data
+    drawn = [(ri, n) for ri in range(3) for n in range(1, 7)  # bands with a point on the plot (one stage never
+             if np.isfinite(r.isolation_frequency_hz[(r.rubber_index == ri) & (r.n_stages == n)]).any()]  # reaches −120 dB)
+    assert len(drawn) >= 12 and sorted(labels["text"]) == sorted(f"n = {n}" for _, n in drawn)
+    assert [i.visible for i in s.rubber_items] == [True, True, True]
+    assert [getattr(i.label, "value", i.label) for i in s.rubber_items] == ["custom", RUBBER_CHOICES[0], RUBBER_CHOICES[1]]
+    assert s.req_line.visible and s.req_line.location == 800.0
+    html_text = s.summary.object
+    assert html_text.count("<tr>") == 1 + 3 and "3 rubbers" in html_text and attr(html_text, "rubbers") == "3"
+    best = r.best_index
+    assert attr(html_text, "best-rubber") == r.rubber_labels[best]
+    lightest = min(r.total_mass_kg[r.passes])  # the best of all rubbers, by an independent scan
+    assert r.total_mass_kg[best] == lightest
+    assert s.load_best_design()
+    rub = r.rubber_of(best)
+    st = s.state.design.stack
+    assert st.stiffnesses[0] == rub.stiffness and st.dampings[0] == rub.damping and st.loss_factors[0] == rub.loss_factor
+    # the rubber also ticked under "also search" counts once
+    assert s.inputs_part.submit(rubber=RUBBER_CHOICES[1])
+    assert [x.name for x in s.inputs_part.rubbers()] == [RUBBER_CHOICES[1], RUBBER_CHOICES[0]]
+
+
+def test_gap_noise_plot_shows_the_gap_rms(search):
+    s = search
+    assert s.inputs_part.submit(requirement="gap noise", criterion="VC-E", target_pm=10.0, max_stages=5, n_plate_masses=8)
+    assert s.run()
+    r = s.result
+    rms = np.array([vc.noise_budget(r.stack(i), "VC-E", 8000.0, 10.0).gap_rms for i in range(0, len(r), 7)]) * 1e12
+    # the plotted x is the gap rms: the design search's against vis_core.noise_budget's own grid (≤ 1e-4)
+    np.testing.assert_allclose(np.asarray(s.src.data["x"])[::7], rms, rtol=1e-4)
+    assert s.fig.xaxis[0].axis_label.startswith("gap rms [pm] on VC-E") and "isolation" not in s.fig.xaxis[0].axis_label
+    assert s.req_line.visible and s.req_line.location == pytest.approx(10.0)
+    assert not any(i.visible for i in s.rubber_items)  # one rubber: no marker key
+    assert "gap rms" in s.summary.object
+
+
+def test_materials_in_links_and_design_files():
+    from stm_vis_app import persistence
+    from stm_vis_app.session_state import SessionState
+
+    a = SessionState()
+    assert a.search.submit(materials="viton_ligo_hysteretic")
+    query = persistence.query_of(a)
+    assert "s_mat=viton_ligo_hysteretic" in query
+    b = SessionState()
+    assert persistence.apply_query(b, query) == [] and b.search.materials == "viton_ligo_hysteretic"
+    c = SessionState()
+    assert persistence.load_json(c, persistence.to_json(a)) and c.search.materials == "viton_ligo_hysteretic"
+    bad = SessionState()
+    messages = persistence.apply_query(bad, "s_mat=viton_ligo_hysteretic,granite")
+    assert len(messages) == 1 and "also search" in messages[0] and "granite" in messages[0]
+    assert bad.search.materials == ""  # refused: the last good value (the default) is kept
+    assert not bad.search.submit(materials="x" * 500) and "also search" in bad.search.error
+
+
 class FakeDoc:
     """Records next-tick callbacks like a Bokeh Document, and the threads that added callbacks other
     than the view runner (a coroutine, added on the event loop's thread by every change)."""
