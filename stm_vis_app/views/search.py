@@ -24,6 +24,7 @@ synchronously.
 from __future__ import annotations
 
 import html
+import math
 import logging
 import threading
 import time
@@ -32,7 +33,9 @@ from functools import partial
 
 import numpy as np
 import panel as pn
-from bokeh.models import CDSView, ColumnDataSource, GroupFilter, HoverTool, Label, LabelSet, Legend, LegendItem, LogTicker, Span
+from bokeh.core.properties import value
+from bokeh.models import (CDSView, ColumnDataSource, FixedTicker, GroupFilter, HoverTool, Label, LabelSet, Legend, LegendItem,
+                          NumeralTickFormatter)
 from bokeh.plotting import figure
 
 import vis_core as vc
@@ -105,22 +108,111 @@ def points_for(result: vc.DesignSearchResult, requirement=None) -> dict:
     )
 
 
-def band_labels_for(result: vc.DesignSearchResult, requirement=None) -> dict:
-    """One "n = k" label per band of designs (one n on one rubber), at the band's heaviest design
-    within the mass limit (its lightest design if none is): the bands' upper ends are apart in mass."""
+#: Size of an "n = k" label as fractions of the plot's width and height (about 50 × 18 px of the
+#: ≈ 520 × 260 px plot area at 1400 px): labels that would overlap one already placed, or run off
+#: the plot's right edge, move along their band.
+BAND_LABEL_BOX = (0.1, 0.07)
+
+
+#: Width of one character of a 9–10 pt label as a fraction of the plot's width (≈ 6.5 px of 520).
+LABEL_CHAR_WIDTH = 0.0125
+
+
+def best_label_text(result: vc.DesignSearchResult) -> str:
+    """The label beside the lightest passing design's star."""
+    i = result.best_index
+    if i is None:
+        return ""
+    on = f" on {result.rubber_labels[i]}" if len(result.rubbers) > 1 else ""
+    return f"n = {int(result.n_stages[i])}, {result.plate_mass_kg[i] * 1e3:.3g} g plates{on}, {result.total_mass_kg[i]:.3g} kg"
+
+
+def _unit_frame(result: vc.DesignSearchResult, x: np.ndarray):
+    """(finite mask, u, v): the designs in the plot's log–log frame scaled to 0–1 over the data."""
+    ok = np.isfinite(x) & (x > 0)
+    u, v = np.full(x.shape, np.nan), np.full(x.shape, np.nan)
+    if ok.any():
+        lx, ly = np.log10(x[ok]), np.log10(result.total_mass_kg[ok])
+        u[ok] = (lx - lx.min()) / max(lx.max() - lx.min(), 1e-9)
+        v[ok] = (ly - ly.min()) / max(ly.max() - ly.min(), 1e-9)
+    return ok, u, v
+
+
+def best_label_box(result: vc.DesignSearchResult, requirement=None):
+    """(left, right, bottom, top) of the best design's label in the unit frame, and whether it
+    goes left of the star (it would run off the plot's right edge otherwise); None without a best."""
     x, _ = x_of(result, requirement)
+    ok, u, v = _unit_frame(result, x)
+    b = result.best_index
+    if b is None or not ok[b]:
+        return None, False
+    width = 0.03 + LABEL_CHAR_WIDTH * len(best_label_text(result))
+    h = BAND_LABEL_BOX[1]
+    if u[b] + width > 1.0:
+        return (u[b] - width, u[b], v[b] - h, v[b] + h), True
+    return (u[b], u[b] + width, v[b] - h, v[b] + h), False
+
+
+def band_labels_for(result: vc.DesignSearchResult, requirement=None) -> dict:
+    """One "n = k" label per band of designs (one n on one rubber), placed on the band's lightest
+    design whose label does not overlap one already placed (in the plot's log–log frame); a band
+    that lies under others all along (gap-noise bands of one total mass coincide) goes unlabelled
+    rather than printed over them; its points still say their n on hover. The lightest passing
+    design's own label (right of its star) is kept clear too."""
+    x, _ = x_of(result, requirement)
+    ok, u, v = _unit_frame(result, x)
+    if not ok.any():
+        return dict(x=[], mass=[], text=[])
+    w, h = BAND_LABEL_BOX
+    boxes: list[tuple[float, float, float, float]] = []  # (left, right, bottom, top) in the plot's unit frame
+    best_box, _ = best_label_box(result, requirement)
+    if best_box is not None:
+        boxes.append(best_box)
     xs, ys, texts = [], [], []
     for r_i in range(len(result.rubbers)):
         for n in np.unique(result.n_stages):
-            band = np.nonzero((result.n_stages == n) & (result.rubber_index == r_i) & np.isfinite(x))[0]
-            if band.size == 0:
-                continue
-            ok = band[result.feasible[band]]
-            j = int(ok[np.argmax(result.total_mass_kg[ok])]) if ok.size else int(band[np.argmin(result.total_mass_kg[band])])
-            xs.append(float(x[j]))
-            ys.append(float(result.total_mass_kg[j]))
-            texts.append(f"n = {int(n)}")
+            band = np.nonzero((result.n_stages == n) & (result.rubber_index == r_i) & ok)[0]
+            band = band[np.argsort(result.total_mass_kg[band], kind="stable")]
+            for j in band:
+                box = (u[j], u[j] + w, v[j], v[j] + h)
+                if box[1] <= 1.0 and all(box[1] <= o[0] or o[1] <= box[0] or box[3] <= o[2] or o[3] <= box[2] for o in boxes):
+                    boxes.append(box)
+                    xs.append(float(x[j]))
+                    ys.append(float(result.total_mass_kg[j]))
+                    texts.append(f"n = {int(n)}")
+                    break
     return dict(x=xs, mass=ys, text=texts)
+
+
+def log_ticks(values) -> dict:
+    """Ticks of a log axis over ``values`` (and a decade beyond each end, for panning): 1-2-5 in
+    every decade when the data span at most 2.5 decades, else one per decade; minor ticks at
+    2…9. Bokeh's own LogTicker falls back to linear ticks over spans of one or two decades,
+    which crowd the upper end of a log axis."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        return dict(ticks=[], minor_ticks=[])
+    lo, hi = np.floor(np.log10(v.min())) - 1, np.ceil(np.log10(v.max())) + 1
+    decades = 10.0 ** np.arange(lo, hi + 1)
+    steps = (1, 2, 5) if np.log10(v.max() / v.min()) <= 2.5 else (1,)
+    major = [float(f"{d * m:.12g}") for d in decades for m in steps]
+    minor = [float(f"{d * m:.12g}") for d in decades for m in range(2, 10) if m not in steps]
+    return dict(ticks=major, minor_ticks=minor)
+
+
+def requirement_line(result: vc.DesignSearchResult, requirement) -> tuple[dict, str]:
+    """The requirement on the plot's x (gap target [pm] or f_req [Hz]) as a line over the designs'
+    total masses, and its legend label."""
+    if requirement is None or not len(result):
+        return dict(x=[], mass=[]), "requirement"
+    m = np.asarray(result.total_mass_kg, dtype=float)
+    span = [float(m.min()), float(m.max())]
+    if isinstance(requirement, vc.GapNoiseRequirement):
+        t = requirement.target_m * 1e12
+        return dict(x=[t, t], mass=span), f"required: gap rms ≤ {t:g} pm"
+    f = requirement.freq_hz
+    return dict(x=[f, f], mass=span), f"required: isolation ≤ {f:g} Hz"
 
 
 def rubber_rows(result: vc.DesignSearchResult) -> list[dict]:
@@ -219,14 +311,15 @@ class SearchView(View):
 
     def _build_figure(self) -> None:
         self.src = ColumnDataSource(points_for_empty(), name="search-points-src")
-        self.best_src = ColumnDataSource(dict(x=[], mass=[]), name="search-best-src")
+        self.best_src = ColumnDataSource(dict(x=[math.nan], mass=[math.nan]), name="search-best-src")
         self.band_src = ColumnDataSource(dict(x=[], mass=[], text=[]), name="search-band-labels-src")
         self.fig = figure(name="search-fig", height=440, x_axis_type="log", y_axis_type="log", sizing_mode="stretch_width",
                           tools="pan,wheel_zoom,box_zoom,reset,save,tap", x_axis_label=x_label_for(None),
                           y_axis_label="total mass (plates + head) [kg]", min_border_left=70, min_border_right=16)
         self.fig.title.text = "Trade-off: every design tried (n stages × plate mass)"
-        for axis in (self.fig.xaxis[0], self.fig.yaxis[0]):  # decades only, with unlabelled minor ticks between
-            axis.ticker = LogTicker(desired_num_ticks=5, mantissas=[1])
+        for axis in (self.fig.xaxis[0], self.fig.yaxis[0]):  # plain numbers, ticks set per result (log_ticks)
+            axis.ticker = FixedTicker(**log_ticks(np.array([0.01, 10.0])))
+            axis.formatter = NumeralTickFormatter(format="0,0.[000]")
         # One renderer per status over the same source (a legend grouped in the browser by a column,
         # legend_field, failed to paint when the source grew in the same message as other changes);
         # the marker is a column: one shape per rubber.
@@ -238,9 +331,10 @@ class SearchView(View):
         self.fig.add_layout(LabelSet(x="x", y="mass", text="text", source=self.band_src, x_offset=6, y_offset=2,
                                      text_font_size="9pt", text_color="#24292f", background_fill_color="white",
                                      background_fill_alpha=0.7, name="search-band-labels"))
-        self.req_line = Span(location=1.0, dimension="height", line_color="#1f3b73", line_dash="dashed", line_width=1.5,
-                             visible=False)
-        self.fig.add_layout(self.req_line)
+        # The requirement as a line across the designs' masses: a glyph, not a Span, so that the
+        # plot's range always reaches it (a target far from every design stays in view).
+        self.req_src = ColumnDataSource(dict(x=[], mass=[]), name="search-requirement-src")
+        req = self.fig.line("x", "mass", source=self.req_src, line_color="#1f3b73", line_dash="dashed", line_width=1.5)
         self.best_label = Label(x=1, y=1, text="", text_font_size="10pt", text_color="#5c4400", x_offset=12, y_offset=-4,
                                 background_fill_color="white", background_fill_alpha=0.8, visible=False)
         self.fig.add_layout(self.best_label)
@@ -250,9 +344,15 @@ class SearchView(View):
                                                                  ("margin", "@margin{+0.0} dB"), ("", "@status")]))
         # Legends below the plot, never over the designs: status colours, then one marker per rubber
         # (stand-in renderers with no data; their labels and visibility follow the search).
-        status_items = [LegendItem(label=g, renderers=[r]) for g, r in zip(("passes", "fails", "too heavy"), pts)]
+        # a legend draws a renderer's first data point: its keys are stand-ins holding one, off the plot
+        # (NaN), so that a status no design has still shows its colour
+        status_keys = [self.fig.scatter([math.nan], [math.nan], color=c, size=6, alpha=0.75)
+                       for c in (PASS_COLOR, FAIL_COLOR, INFEASIBLE_COLOR)]
+        status_items = [LegendItem(label=g, renderers=[r]) for g, r in zip(("passes", "fails", "too heavy"), status_keys)]
         status_items.append(LegendItem(label="lightest passing", renderers=[best]))
-        self.rubber_keys = [self.fig.scatter([], [], marker=m, size=8, color="#57606a") for m in RUBBER_MARKERS]
+        self.req_item = LegendItem(label="requirement", renderers=[req])
+        status_items.append(self.req_item)
+        self.rubber_keys = [self.fig.scatter([math.nan], [math.nan], marker=m, size=8, color="#57606a") for m in RUBBER_MARKERS]
         self.rubber_items = [LegendItem(label=f"rubber {i + 1}", renderers=[r], visible=False)
                              for i, r in enumerate(self.rubber_keys)]
         for legend in (Legend(items=status_items), Legend(items=self.rubber_items, name="search-rubber-legend")):
@@ -414,23 +514,24 @@ class SearchView(View):
             self.band_src.data = band_labels_for(result, req)
             x, label = x_of(result, req)
             self.fig.xaxis[0].axis_label = label
-            gap = isinstance(req, vc.GapNoiseRequirement)
-            limit = (req.target_m * 1e12 if gap else req.freq_hz) if req is not None else None
-            self.req_line.update(location=limit if limit is not None else 1.0, visible=limit is not None)
+            self.fig.xaxis[0].ticker.update(**log_ticks(x))
+            self.fig.yaxis[0].ticker.update(**log_ticks(result.total_mass_kg))
+            self.req_src.data, req_label = requirement_line(result, req)
+            self.req_item.label = value(req_label)
             several = len(result.rubbers) > 1
             for i, item in enumerate(self.rubber_items):
                 item.visible = several and i < len(result.rubbers)
                 if i < len(result.rubbers):
-                    item.label = vc.design_space.rubber_label(result.rubbers[i])
+                    item.label = value(vc.design_space.rubber_label(result.rubbers[i]))
             if result.best_index is not None:
                 i = result.best_index
                 bx, mass = float(x[i]), float(result.total_mass_kg[i])
                 self.best_src.data = dict(x=[bx], mass=[mass])
-                on = f" on {result.rubber_labels[i]}" if several else ""
-                self.best_label.update(x=bx, y=mass, visible=True,
-                                       text=f"n = {int(result.n_stages[i])}, {result.plate_mass_kg[i] * 1e3:.3g} g plates{on}, {mass:.3g} kg")
+                left = best_label_box(result, req)[1]
+                self.best_label.update(x=bx, y=mass, visible=True, text=best_label_text(result),
+                                       text_align="right" if left else "left", x_offset=-14 if left else 12)
             else:
-                self.best_src.data = dict(x=[], mass=[])
+                self.best_src.data = dict(x=[math.nan], mass=[math.nan])  # the legend's star still shows
                 self.best_label.visible = False
             self.load_best.disabled = result.best_index is None
             self.run_button.disabled = False
@@ -465,7 +566,7 @@ class SearchView(View):
             body = "<div class='note'>Set the inputs and press <b>Run search</b>.</div>"
         else:
             n_pass = int(r.passes.sum())
-            on = (f"rubber {html.escape(vc.design_space.rubber_label(r.rubber))} (K = {r.rubber.stiffness:.4g} N/m, "
+            on = (f"rubber {html.escape(vc.design_space.rubber_label(r.rubber))} (K = {r.rubber.stiffness:,.7g} N/m, "
                   f"C = {r.rubber.damping:.3g} N·s/m, η = {r.rubber.loss_factor:.3g})" if len(r.rubbers) == 1
                   else f"{len(r.rubbers)} rubbers")
             head = (f"<div><b>{html.escape(r.requirement)}</b>; {on}. {len(r)} designs in "
@@ -510,7 +611,7 @@ class SearchView(View):
         rows = []
         for row in rubber_rows(r):
             rub = row["rubber"]
-            consts = f"K {rub.stiffness:.4g} N/m, C {rub.damping:.3g} N·s/m, η {rub.loss_factor:.3g}"
+            consts = f"K {rub.stiffness:,.7g} N/m, C {rub.damping:.3g} N·s/m, η {rub.loss_factor:.3g}"
             j = row["best"] if row["best"] is not None else row["closest"]
             if j is None:
                 cells = "<td colspan='5'>none within the mass limit</td>"

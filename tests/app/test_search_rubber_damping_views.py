@@ -112,6 +112,28 @@ def test_search_inputs_are_validated(search):
     assert not search.load_best_design()  # nothing searched yet
 
 
+def check_band_labels(r, labels, x, at_least):
+    """Each "n = k" label sits on a plotted design with that n, at most one per band, and no two
+    overlap in the plot's log–log frame (the label box of views/search.py)."""
+    x = np.asarray(x, dtype=float)
+    assert len(labels["text"]) >= at_least
+    bands = []
+    for lx, lm, text in zip(labels["x"], labels["mass"], labels["text"]):
+        j = np.nonzero((x == lx) & (r.total_mass_kg == lm))[0]
+        assert j.size == 1 and text == f"n = {int(r.n_stages[j[0]])}"
+        bands.append((int(r.rubber_index[j[0]]), int(r.n_stages[j[0]])))
+    assert len(set(bands)) == len(bands)
+    ok = np.isfinite(x)
+    lx, lm = np.log10(x[ok]), np.log10(r.total_mass_kg[ok])
+    u = (np.log10(labels["x"]) - lx.min()) / (lx.max() - lx.min())
+    v = (np.log10(labels["mass"]) - lm.min()) / (lm.max() - lm.min())
+    w, h = search_module.BAND_LABEL_BOX
+    for a in range(len(u)):
+        assert u[a] + w <= 1.0 + 1e-12  # within the plot
+        for b in range(a):
+            assert abs(u[a] - u[b]) >= w - 1e-12 or abs(v[a] - v[b]) >= h - 1e-12
+
+
 def test_search_over_several_rubbers(search):
     """The rubber and "also search" materials: one search, every design on each rubber, the points
     marked by rubber, each band labelled with its n, a row per rubber, and "load" takes the best's rubber."""
@@ -131,12 +153,10 @@ def test_search_over_several_rubbers(search):
     assert d["rubber"][0] == "custom" and d["rubber"][-1] == RUBBER_CHOICES[1]
     np.testing.assert_array_equal(d["x"], r.isolation_frequency_hz)  # attenuation: x is the isolation frequency
     labels = s.band_src.data
-    drawn = [(ri, n) for ri in range(3) for n in range(1, 7)  # bands with a point on the plot (one stage never
-             if np.isfinite(r.isolation_frequency_hz[(r.rubber_index == ri) & (r.n_stages == n)]).any()]  # reaches −120 dB)
-    assert len(drawn) >= 12 and sorted(labels["text"]) == sorted(f"n = {n}" for _, n in drawn)
+    check_band_labels(r, labels, d["x"], at_least=12)
     assert [i.visible for i in s.rubber_items] == [True, True, True]
     assert [getattr(i.label, "value", i.label) for i in s.rubber_items] == ["custom", RUBBER_CHOICES[0], RUBBER_CHOICES[1]]
-    assert s.req_line.visible and s.req_line.location == 800.0
+    assert s.req_src.data["x"] == [800.0, 800.0] and "800 Hz" in s.req_item.label.value
     html_text = s.summary.object
     assert html_text.count("<tr>") == 1 + 3 and "3 rubbers" in html_text and attr(html_text, "rubbers") == "3"
     best = r.best_index
@@ -161,7 +181,8 @@ def test_gap_noise_plot_shows_the_gap_rms(search):
     # the plotted x is the gap rms: the design search's against vis_core.noise_budget's own grid (≤ 1e-4)
     np.testing.assert_allclose(np.asarray(s.src.data["x"])[::7], rms, rtol=1e-4)
     assert s.fig.xaxis[0].axis_label.startswith("gap rms [pm] on VC-E") and "isolation" not in s.fig.xaxis[0].axis_label
-    assert s.req_line.visible and s.req_line.location == pytest.approx(10.0)
+    assert s.req_src.data["x"] == [pytest.approx(10.0)] * 2 and "10 pm" in s.req_item.label.value
+    check_band_labels(r, s.band_src.data, s.src.data["x"], at_least=1)
     assert not any(i.visible for i in s.rubber_items)  # one rubber: no marker key
     assert "gap rms" in s.summary.object
 
