@@ -117,6 +117,30 @@ def _search_benchmark(n_masses: int, loop_pairs: int, spread) -> None:
           f"{_uptime()}")
 
 
+def _gap_search_benchmark(n_masses: int, spread) -> None:
+    """The robust design search for a gap-noise requirement (1 pm on VC-C, 8 kHz Q = 10 head):
+    current path (a pair whose first mode's segments alone exceed the target is rejected before its
+    whole grid is evaluated) against the former one (every pair on its whole grid), same run."""
+    lim = vc.DesignLimits(n_plate_masses=n_masses)
+    draws, seed = 1000, 1
+    for name, target in (("viton_toroidal_oliva1992", 1e-12), ("viton_ligo_hysteretic", 4e-12)):
+        rubber = vc.MATERIALS[name]
+        req = vc.GapNoiseRequirement("VC-C", 8000.0, 10.0, target)
+        t = time.perf_counter()
+        res = robust_design_search(rubber, spread, req, lim, draws=draws, seed=seed)
+        t_new = time.perf_counter() - t
+        _, settings = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
+        t = time.perf_counter()
+        old = _old_search_passes(vc.design_search(rubber, req, lim), rubber, spread, draws, seed, lim.max_stages, settings)
+        t_old = time.perf_counter() - t
+        feas = res.search.feasible
+        pairs = int(feas.sum()) * draws
+        same = np.array_equal(old[feas], res.probability[feas] * draws)
+        print(f"robust design search, {req.describe()}, {name}: {pairs // draws} designs × {draws} draws "
+              f"(P > 0 for {int((res.probability[feas] > 0).sum())}): current {t_new:6.2f} s = {pairs / t_new:7.0f} "
+              f"design-draws/s, former {t_old:6.2f} s: ratio {t_old / t_new:4.1f}x; identical: {same}; {_load()}")
+
+
 def _pair_verdict(res, i, d, rubber, spread, lim, settings) -> bool:
     """The current path's verdict for design i and draw d alone (the search stores only counts)."""
     n = int(res.search.n_stages[i])
@@ -135,6 +159,8 @@ def main(argv=None) -> int:
     ap.add_argument("--loop-draws", type=int, default=100, help="plain-loop draws per repeat (default 100)")
     ap.add_argument("--repeat", type=int, default=3, help="repeats; the best is kept (default 3)")
     ap.add_argument("--search-masses", type=int, default=250, help="plate masses per n in the search (default 250)")
+    ap.add_argument("--gap-masses", type=int, default=25,
+                    help="plate masses per n in the gap-noise search (default 25)")
     ap.add_argument("--search-loop-pairs", type=int, default=300,
                     help="design × draw pairs the plain loop of the search decides (default 300)")
     args = ap.parse_args(argv)
@@ -160,6 +186,7 @@ def main(argv=None) -> int:
     print(f"best: vectorised {1 / min(vec):.0f} draws/s, plain loop {1 / min(loop):.1f} draws/s: "
           f"ratio {ratio:.1f}x (goal ≥ 50x: {'met' if ratio >= 50 else 'NOT met'}); {_load()}")
     _search_benchmark(args.search_masses, args.search_loop_pairs, spread)
+    _gap_search_benchmark(args.gap_masses, spread)
     return 0
 
 

@@ -41,6 +41,9 @@ What each metric needs (evaluated for all draws at once)
   the draws, in blocks). Only the remaining pairs take the crossing search. The verdicts are
   those of the crossing search (tests/vis_core/test_robustness.py, and draw for draw in
   benchmarks/bench_robustness.py).
+* The design search's gap-noise verdict first integrates only the segments of each pair's
+  first mode (:func:`_gap_verdicts`): a sum of non-negative segment integrals that already
+  exceeds target² fails the pair exactly; the other pairs take their whole grid.
 
 The probability of passing is p̂ = k/N with standard error √(p̂(1 − p̂)/N) and Wilson's 95 %
 score interval (E. B. Wilson, J. Am. Stat. Assoc. 22, 209, 1927), which stays inside 0–1
@@ -336,20 +339,32 @@ MODE_REACH = 0.5
 BACKGROUND_POINTS_PER_DECADE = 20
 
 
-def _response_grid(modes_hz, zeta, lo, hi):
-    """Per-row sorted grid (B, m) [Hz] on [lo, hi]: a coarse log grid plus MODE_POINTS per mode."""
-    b = modes_hz.shape[0]
+def _base_points(lo, hi, b: int) -> np.ndarray:
+    """The coarse log grid of :func:`_response_grid`, (B, nb) [Hz]."""
     lo = np.broadcast_to(np.asarray(lo, dtype=float), (b,))
     hi = np.broadcast_to(np.asarray(hi, dtype=float), (b,))
     decades = np.log10(hi / lo)
     nb = int(np.ceil(decades.max() * BACKGROUND_POINTS_PER_DECADE)) + 1
-    base = lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, nb)[None, :]
+    return lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, nb)[None, :]
+
+
+def _mode_points(modes_hz, zeta, lo, hi) -> np.ndarray:
+    """MODE_POINTS points at each of the given modes, clipped to [lo, hi], (B, k·MODE_POINTS) [Hz]:
+    point by point the same values for any subset of the modes."""
+    b = modes_hz.shape[0]
+    lo = np.broadcast_to(np.asarray(lo, dtype=float), (b,))
+    hi = np.broadcast_to(np.asarray(hi, dtype=float), (b,))
     z = np.clip(zeta, 1e-6, 1.0)
     t = np.linspace(-1.0, 1.0, MODE_POINTS)
     reach = np.arcsinh(MODE_REACH / z)
     pts = modes_hz[:, :, None] * np.exp(z[:, :, None] * np.sinh(reach[:, :, None] * t))
-    pts = np.clip(pts.reshape(b, -1), lo[:, None], hi[:, None])
-    return np.sort(np.concatenate([base, pts], axis=1), axis=1)
+    return np.clip(pts.reshape(b, -1), lo[:, None], hi[:, None])
+
+
+def _response_grid(modes_hz, zeta, lo, hi):
+    """Per-row sorted grid (B, m) [Hz] on [lo, hi]: a coarse log grid plus MODE_POINTS per mode."""
+    base = _base_points(lo, hi, modes_hz.shape[0])
+    return np.sort(np.concatenate([base, _mode_points(modes_hz, zeta, lo, hi)], axis=1), axis=1)
 
 
 def _log10_response(masses, k, c, eta, freq):
@@ -885,9 +900,53 @@ def _search_chunk(
         return _attenuation_verdicts(masses, k, c, eta, settings.requirement)
     m = np.repeat(masses, rows, axis=0)
     tile = (p, 1)
-    return _chunk_metrics(m, np.tile(k, tile), np.tile(c, tile), np.tile(eta, tile), settings)["passes"].reshape(
-        p, rows
-    )
+    return _gap_verdicts(m, np.tile(k, tile), np.tile(c, tile), np.tile(eta, tile), settings).reshape(p, rows)
+
+
+def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
+    """Gap rms ≤ target? (B,) for rows (B, n): the verdicts of :func:`_chunk_metrics`, with what
+    provably fails rejected first.
+
+    The gap rms² is a sum of per-segment integrals over the row's grid (:func:`_response_grid`),
+    each ≥ 0. Where no other mode's points reach into the first mode's (its MODE_POINTS span
+    f_1·e^{±MODE_REACH}, and the next mode's start at f_2·e^{−MODE_REACH}), those points and
+    the coarse grid's points between them are a contiguous run of the row's grid, built here
+    from the same expressions, point for point the same values; their segments are segments of
+    the full integral. Where their sum alone exceeds target² (a floor that falls with frequency
+    puts most of the gap's power at the fundamental) the row fails whatever the rest holds.
+    Only the other rows are evaluated on their whole grid.
+    """
+    req = s.requirement
+    assert s.floor is not None and isinstance(req, GapNoiseRequirement)
+    lo, hi = s.floor.freq_hz[0], s.floor.freq_hz[-1]
+    b = k.shape[0]
+    modes_hz, zeta = _modes(masses, k, c, eta)
+    first = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
+    f_min, f_max = first.min(axis=1), first.max(axis=1)
+    alone = np.ones(b, dtype=bool)
+    if modes_hz.shape[1] > 1:
+        alone = modes_hz[:, 1] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > f_max
+    base = _base_points(lo, hi, b)
+    inside = (base >= f_min[:, None]) & (base <= f_max[:, None])
+    width = max(1, int(inside.sum(axis=1).max()))
+    picked = np.sort(np.where(inside, base, np.inf), axis=1)[:, :width]
+    picked = np.where(np.isfinite(picked), picked, f_max[:, None])  # padding: zero-width segments, integral 0
+    window = np.sort(np.concatenate([first, picked], axis=1), axis=1)
+    rest = np.ones(b, dtype=bool)
+    a = np.nonzero(alone)[0]
+    if a.size:
+        mm = masses[a] if masses.ndim > 1 else masses
+        w = window[a]
+        partial = _gap_rms(w, _log10_response(mm, k[a], c[a], eta[a], w), s.floor, s.head_f0, s.head_q)
+        rest[a] = ~(partial > req.target_m)
+    passes = np.zeros(b, dtype=bool)
+    r = np.nonzero(rest)[0]
+    if r.size:
+        mm = masses[r] if masses.ndim > 1 else masses
+        g = _response_grid(modes_hz[r], zeta[r], lo, hi)
+        rms = _gap_rms(g, _log10_response(mm, k[r], c[r], eta[r], g), s.floor, s.head_f0, s.head_q)
+        passes[r] = rms <= req.target_m
+    return passes
 
 
 #: Designs × draws decided per block of :func:`_attenuation_verdicts` (bounds its work arrays:

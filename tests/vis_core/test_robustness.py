@@ -225,3 +225,41 @@ def test_robust_search_on_dask_gives_the_same_probabilities():
     b = robust_design_search(rub, ParameterSpread(10, 20), limits=lim, draws=1100, seed=3, scheduler="local")
     np.testing.assert_array_equal(a.probability, b.probability)  # three chunks of draws per n, on two workers
     np.testing.assert_array_equal(a.ranking, b.ranking)
+
+
+@pytest.mark.parametrize("rubber, target_m", [(vc.MATERIALS["viton_toroidal_oliva1992"], 30e-12),
+                                              (vc.MATERIALS["viton_ligo_hysteretic"], 4e-12)],
+                         ids=["viscous 30 pm", "hysteretic 4 pm"])
+def test_gap_search_rejects_only_what_fails(rubber, target_m):
+    """The gap-noise search rejects a pair when the segments of its first mode's points alone exceed
+    the target: the verdicts are the full grid's (robustness._chunk_metrics) pair for pair, and
+    counted draw by draw they agree with the budget's own per-stack rms (vis_core.noise_budget)
+    wherever that rms is not within its grid's 5e-4 of the target."""
+    from vis_core import robustness as rb
+
+    req = GapNoiseRequirement("VC-C", 8000.0, 10.0, target_m)
+    _, settings = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
+    spread = ParameterSpread(10, 20)
+    fk, fd = rb._chunk_factors(spread, 6, 0, 40, 6)
+    rows = []
+    for n, m, head in ((2, 0.05, 0.0), (4, 0.1, 0.0), (6, 0.6, 0.0), (3, 0.02, 0.6)):  # nominal rms far, far, near, near
+        masses = np.full(n, m)
+        masses[-1] += head
+        rows.append((np.tile(masses, (40, 1)), rubber.stiffness * fk[:, :n], rubber.damping * fd[:, :n],
+                     rubber.loss_factor * fd[:, :n]))
+    for masses, k, c, eta in rows:
+        got = rb._gap_verdicts(masses, k, c, eta, settings)
+        np.testing.assert_array_equal(got, rb._chunk_metrics(masses, k, c, eta, settings)["passes"])
+        budget = np.array([vc.noise_budget(vc.Stack(masses[i], k[i], c[i], eta[i]), "VC-C", 8000.0, 10.0).gap_rms
+                           for i in range(40)])
+        clear = np.abs(budget / target_m - 1) > 1e-3
+        np.testing.assert_array_equal(got[clear], budget[clear] <= target_m)
+    # both paths were taken: two stages of 50 g have their modes within e² of each other (the full
+    # grid decides), four of 100 g do not (the first mode's segments may reject)
+    alone = []
+    for masses, k, c, eta in rows[:2]:
+        modes_hz, _ = rb._modes(masses, k, c, eta)
+        alone.append(modes_hz[:, 1] * np.exp(-rb.MODE_REACH) > modes_hz[:, 0] * np.exp(rb.MODE_REACH))
+    assert not alone[0].all() and alone[1].all()
+    verdicts = np.concatenate([rb._gap_verdicts(*r, settings) for r in rows])
+    assert verdicts.any() and not verdicts.all()
