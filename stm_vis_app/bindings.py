@@ -5,6 +5,13 @@ is submitted (:meth:`stm_vis_app.parts.Part.submit`: coerced and checked there, 
 widget); a refusal puts the last good value back into the widget. :meth:`Binding.sync` mirrors
 the state into the widget only where the two differ (within ``same``), so a value the user is
 dragging is never sent back to them.
+
+Number entries are text boxes (:func:`number_entry`), not Bokeh's NumericInput: a NumericInput
+drops every keystroke that is not part of a number ("2.5" into an integer box arrives as 25,
+"abc" as nothing), so the server never hears what was typed and cannot say what was wrong. A
+text box sends the text; :mod:`stm_vis_app.coerce` bounds its size, parses it and explains a
+refusal. A refused entry keeps what was typed, marked, until it is corrected (typing the old
+value again counts), so the message beside it is about what the box shows.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import operator
 from collections.abc import Callable
 from typing import Any
 
+from stm_vis_app.coerce import entry_text
 from stm_vis_app.compat import commit_at_once
 from stm_vis_app.safety import safe
 
@@ -23,11 +31,15 @@ log = logging.getLogger("stm_vis.app")
 class Binding:
     def __init__(self, widget, submit: Callable[[Any], bool], read: Callable[[], Any], *,
                  to_state: Callable[[Any], Any] = lambda v: v, from_state: Callable[[Any], Any] = lambda v: v,
-                 same: Callable[[Any, Any], bool] = operator.eq, prop: str = "value", report=None, what: str = "that input"):
+                 same: Callable[[Any, Any], bool] = operator.eq, prop: str = "value", report=None, what: str = "that input",
+                 refused: Callable[[], bool] | None = None):
         self.widget, self.prop = widget, prop
         self._submit, self._read = submit, read
         self.to_state, self.from_state, self.same = to_state, from_state, same
         self.syncing = False
+        #: For an entry that keeps refused text: whether the state still refuses its input.
+        self._refused = refused
+        self._holding = False  # the widget shows text that was refused
         commit_at_once(widget)
         handler = self._on_widget if report is None else safe(report, self._on_widget, what)
         self._watcher = widget.param.watch(handler, prop)
@@ -35,10 +47,19 @@ class Binding:
     def _on_widget(self, event) -> None:
         if self.syncing:
             return
-        if not self._submit(self.to_state(event.new)):
+        ok = self._submit(self.to_state(event.new))
+        if self._refused is not None:
+            self._holding = not ok
+            self.sync()  # keep and mark the refused text, or unmark an accepted one
+        elif not ok:
             self.sync()  # show the last good value again
 
     def sync(self) -> None:
+        if self._refused is not None:
+            self._holding = self._holding and self._refused()
+            mark_refused(self.widget, self._holding)
+            if self._holding:
+                return  # the box keeps what was typed while its refusal stands
         value = self.from_state(self._read())
         current = getattr(self.widget, self.prop)
         try:
@@ -62,6 +83,38 @@ class Binding:
 def field_binding(widget, part, name: str, **kw) -> Binding:
     """A widget bound to ``part.<name>``."""
     return Binding(widget, lambda v: part.submit(**{name: v}), lambda: getattr(part, name), report=part, **kw)
+
+
+def refused_field(part, name: str) -> Callable[[], bool]:
+    """True while ``part`` has a standing refusal about its field ``name``."""
+    return lambda: any(name in fields for fields in part.refusals.values())
+
+
+def entry_binding(widget, part, name: str, **kw) -> Binding:
+    """A :func:`number_entry` bound to ``part.<name>``: the part parses the text."""
+    kw.setdefault("from_state", entry_text)
+    return field_binding(widget, part, name, refused=refused_field(part, name), **kw)
+
+
+#: A refused entry: red border and tint, so the box the message is about is plain to see.
+ENTRY_CSS = """
+:host(.entry-refused) input { border-color: #cf222e; background: #fff5f5; box-shadow: 0 0 0 1px #cf222e inset; }
+"""
+
+
+def number_entry(value, **kw):
+    """A text box for a number (see the module docstring for why not a NumericInput)."""
+    import panel as pn
+
+    kw["stylesheets"] = [*kw.get("stylesheets", []), ENTRY_CSS]
+    kw["css_classes"] = [*kw.get("css_classes", []), "num-entry"]
+    return pn.widgets.TextInput(value=entry_text(value), **kw)
+
+
+def mark_refused(widget, refused: bool) -> None:
+    classes = [c for c in widget.css_classes if c != "entry-refused"] + (["entry-refused"] if refused else [])
+    if classes != list(widget.css_classes):
+        widget.css_classes = classes
 
 
 def close_all(bindings) -> None:

@@ -41,13 +41,15 @@ def too_long(valid: str) -> str:
 class InputError(ValueError):
     """A refused input: ``label`` (user-facing name), ``value`` (as typed), ``valid``."""
 
-    def __init__(self, label: str, value, valid: str):
+    def __init__(self, label: str, value, valid: str, *, sentence: str | None = None):
         self.label = label
         self.value = value
         self.valid = valid
         what = shown(value)
         what = "empty" if what == "(empty)" else what
-        super().__init__(f"{label} cannot be {what}: it takes {valid}.")
+        # ``sentence``: where "<label> cannot be <value>" would not read well (a choice that is
+        # valid later, once something else is done), the whole message in the caller's words.
+        super().__init__(sentence or f"{label} cannot be {what}: it takes {valid}.")
 
 
 def clip_text(text: str, limit: int = QUOTE_CHARS) -> str:
@@ -87,6 +89,18 @@ def fmt(x: float) -> str:
     if x == 0 or 1e-3 <= abs(x) < 1e7:
         return f"{x:,.10g}"
     return f"{x:g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+
+
+def entry_text(x) -> str:
+    """A number as an entry box shows it: exact and short ('81200', '0.026', '1e-05'; '' for None)."""
+    if x is None:
+        return ""
+    if isinstance(x, numbers.Integral) and not isinstance(x, (bool, np.bool_)):
+        return str(int(x))
+    x = float(x)
+    if x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return repr(x)  # the shortest text that reads back as the same float
 
 
 def is_real(x) -> bool:
@@ -164,8 +178,9 @@ def ordered_pair(label: str, value, lo: float, hi: float, unit: str = "") -> tup
     a = number(f"lower end of the {label}", a, lo, hi, unit)
     b = number(f"upper end of the {label}", b, lo, hi, unit)
     if not a < b:
-        raise InputError(label, f"{fmt(a)} to {fmt(b)}", f"a lower end below the upper end ({unit})" if unit
-                         else "a lower end below the upper end")
+        given = f"{fmt(a)} to {fmt(b)}{' ' + unit if unit else ''}"
+        raise InputError(label, given, "a lower end below the upper end",
+                         sentence=f"The {label} cannot be {given}: its lower end must be below its upper end.")
     return (a, b)
 
 

@@ -15,6 +15,7 @@ import param
 import vis_core as vc
 from stm_vis_app import limits
 from stm_vis_app.coerce import InputError
+from stm_vis_app.coerce import shown as coerce_text
 from stm_vis_app.parts import BoundedList, Field, Part, StrictInteger, same
 
 N_MAX = limits.MAX_STAGES  # 30 unless STM_VIS_MAX_STAGES lowers it
@@ -169,17 +170,17 @@ class Design(Part):
     def submit_cell(self, row, column: str, value) -> bool:
         """One edited cell of the per-stage table (row 0 = stage 1 on the base)."""
         if column not in TABLE_COLUMNS:
-            self.refuse(f"Column {column!r} of the stage table cannot be edited.")
+            self.refuse(f"The stage table's column {coerce_text(column)} cannot be edited: only M, K, C and η can.")
             return False
         name = TABLE_COLUMNS[column]
         if not (isinstance(row, numbers.Integral) and 0 <= row < self.n):
-            self.refuse(f"Row {row!r} of the stage table does not exist (1 to {self.n}).")
+            self.refuse(f"The stage table has no row {coerce_text(row)}: it has stages 1 to {self.n}.", fields=(name,))
             return False
         label = self.FIELDS[name].label.split(" ")[0]
         try:
             v = self.coerce_cell(f"{label} of stage {row + 1}", SCALAR_OF_LIST[name], value)
         except InputError as exc:
-            self.refuse(str(exc))
+            self.refuse(str(exc), fields=(name,))
             return False
         full = {n_: self.per_stage_values(n_) for n_ in TABLE_COLUMNS.values()}
         full[name][row] = v

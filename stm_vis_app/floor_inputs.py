@@ -28,6 +28,8 @@ TARGET_PM_BOUNDS = (1e-4, 1e7)  # [pm] 0.1 fm to 10 µm
 CRITERIA = tuple(vc.FLOOR_CRITERIA)  # VC-A..G, ISO workshop/office
 QUANTITIES = ("from file", "acceleration", "velocity", "displacement")
 KINDS = ("from file", "psd", "third_octave_rms")
+#: What a refused file is about: it goes when a file is read or the floor source is chosen again.
+FILE_FIELDS = ("file_bytes", "floor_source")
 
 
 def inert(text, limit: int = MAX_NAME_CHARS) -> str:
@@ -76,8 +78,9 @@ class FloorInputs(Part):
     def check(self, clean: dict) -> None:
         source = clean.get("floor_source", self.floor_source)
         if source == "file" and self.floor_file is None and "floor_file" not in clean:
-            raise InputError("floor source", "measured file", "a criterion until a spectrum file has been read "
-                                                               "(upload one below first)")
+            raise InputError("floor source", "measured file", "a criterion until a spectrum file has been read",
+                             sentence="There is no measured floor file yet: upload a spectrum CSV below, and the budget "
+                                      "will use it. Until then it uses the floor criterion.")
         reading = {"file_quantity", "file_kind", "file_unit"} & set(clean)
         if reading and self.file_bytes is not None:
             # New reading options re-read the last file: refused as a whole if that fails.
@@ -111,18 +114,19 @@ class FloorInputs(Part):
         if data is None:
             return False
         if not isinstance(data, (bytes, bytearray)):
-            self.refuse(f"File {name!r} could not be read: no data arrived.")
+            self.refuse(f"File {name!r} could not be read: no data arrived.", fields=FILE_FIELDS)
             return False
         if len(data) > MAX_FLOOR_FILE_BYTES:
             self.refuse(f"File {name!r} is too large: it has {len(data)} bytes, the limit is "
-                        f"{MAX_FLOOR_FILE_BYTES} bytes (a floor spectrum CSV is far smaller).")
+                        f"{MAX_FLOOR_FILE_BYTES} bytes (a floor spectrum CSV is far smaller).", fields=FILE_FIELDS)
             return False
         try:
             spectrum = self._read(bytes(data), name, self.file_quantity, self.file_kind, self.file_unit)
         except InputError as exc:
-            self.refuse(f"File {name!r} could not be used: {exc.valid.split(' — ', 1)[-1]}. The floor was not changed.")
+            self.refuse(f"File {name!r} could not be used: {exc.valid.split(' — ', 1)[-1]}. The floor was not changed.",
+                        fields=FILE_FIELDS)
             return False
-        self.param.update(floor_file=spectrum, file_name=name, file_bytes=bytes(data), floor_source="file", error="")
+        self.apply(dict(floor_file=spectrum, file_name=name, file_bytes=bytes(data), floor_source="file"))
         return True
 
 

@@ -14,6 +14,12 @@ Two ways in, the same rules (:mod:`stm_vis_app.coerce`):
   every change, then applies all of them or none. A refusal keeps the last good values and sets
   ``error`` to a message naming the input, the value and what is valid.
 
+A refusal belongs to the inputs that raised it (``refusals``: message → the fields it is about).
+It stays while it applies and goes as soon as one of its inputs is accepted (even unchanged:
+typing the old value again answers it) or changed by any other path (a preset, undo, a link); a
+refusal that names no input (a file, a link, an action) goes with the part's next accepted
+change. ``error`` is the text of every refusal still standing, oldest first, one a line.
+
 No view or widget is imported here.
 """
 
@@ -99,6 +105,10 @@ class Field:
     max_chars: int = coerce.MAX_TEXT_CHARS  # text fields
 
 
+#: Parameters of every part that are messages, not state.
+MESSAGE_PARAMS = ("name", "error", "error_count", "refusals")
+
+
 def coerce_field(p: param.Parameter, field: Field, value):
     """Coerce ``value`` for parameter ``p`` according to its type (the one dispatch of the app)."""
     label, unit = field.label, field.unit
@@ -142,14 +152,25 @@ class Part(param.Parameterized):
     #: Refusals end with this (the sidebar's parts say the plots keep the last valid design).
     REFUSAL_SUFFIX: ClassVar[str] = ""
 
-    error = param.String("", doc="Message of the last refused input ('' after an accepted one).")
+    error = param.String("", doc="Every refusal still standing, one a line ('' when none).")
     error_count = param.Integer(0, doc="Number of refused inputs so far.")
+    refusals = param.Dict({}, doc="Refusals still standing: message (without the suffix) -> the fields it is "
+                                  "about (() = the part as a whole).")
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        # Whoever clears ``error`` directly (a search that starts) answers every standing refusal.
+        self.param.watch(self._on_error_cleared, ["error"])
+
+    def _on_error_cleared(self, event) -> None:
+        if not event.new and self.refusals:
+            self.refusals = {}
 
     # -- reading ------------------------------------------------------------------------------
     @classmethod
     def state_names(cls) -> tuple[str, ...]:
         """Parameters that hold state (everything but the message bookkeeping and param's name)."""
-        return tuple(n for n in cls.param if n not in ("name", "error", "error_count"))
+        return tuple(n for n in cls.param if n not in MESSAGE_PARAMS)
 
     def values(self) -> dict[str, Any]:
         return {n: getattr(self, n) for n in self.state_names()}
@@ -166,11 +187,17 @@ class Part(param.Parameterized):
 
     def submit(self, **changes) -> bool:
         """Apply user input atomically; on refusal keep the last good values and set ``error``."""
+        clean = {}
+        for name, value in changes.items():
+            try:
+                clean[name] = self.coerce(name, value)
+            except InputError as exc:
+                self.refuse(str(exc), fields=(name,))
+                return False
         try:
-            clean = {name: self.coerce(name, value) for name, value in changes.items()}
             self.check(clean)
         except InputError as exc:
-            self.refuse(str(exc))
+            self.refuse(str(exc), fields=tuple(changes))
             return False
         self.apply(clean)
         return True
@@ -193,13 +220,27 @@ class Part(param.Parameterized):
         return bad
 
     def apply(self, clean: dict) -> None:
-        """Set already checked values (one param batch: watchers see one event per change)."""
+        """Set already checked values (one param batch: watchers see one event per change). The
+        refusals about these inputs, and those about the part as a whole, no longer apply."""
         changed = {k: v for k, v in clean.items() if not same(getattr(self, k), v)}
-        self.param.update(**changed, error="")
+        standing = {msg: fields for msg, fields in self.refusals.items() if fields and not set(fields) & set(clean)}
+        self.param.update(**changed, refusals=standing, error=self._error_text(standing))
 
     def check(self, clean: dict) -> None:
         """Cross-field checks of the candidate values (override); raise InputError."""
 
-    def refuse(self, message: str) -> None:
-        text = message if not self.REFUSAL_SUFFIX else f"{message} {self.REFUSAL_SUFFIX}"
-        self.param.update(error=text, error_count=self.error_count + 1)
+    def refuse(self, message: str, fields: tuple[str, ...] = ()) -> None:
+        """Show ``message`` until one of ``fields`` is accepted (``()``: until the next accepted change)."""
+        fields = tuple(fields)
+        # A refusal about an input replaces the earlier one about it (one message per input); one
+        # about the part as a whole replaces the earlier one of that kind.
+        standing = {m: f for m, f in self.refusals.items()
+                    if m != message and (not set(f) & set(fields) if fields else bool(f))}
+        standing[message] = fields  # newest last
+        self.param.update(refusals=standing, error=self._error_text(standing), error_count=self.error_count + 1)
+
+    def _error_text(self, standing: dict) -> str:
+        if not standing:
+            return ""
+        text = "\n".join(standing)
+        return text if not self.REFUSAL_SUFFIX else f"{text}\n{self.REFUSAL_SUFFIX}"

@@ -26,7 +26,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import a11y, results, wording
-from stm_vis_app.bindings import Binding, close_all, field_binding
+from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.floor_inputs import QUANTITIES, FloorInputs, floor_of
 from stm_vis_app.safety import safe
 from stm_vis_app.views.messages import MessagePane
@@ -216,9 +216,9 @@ class BudgetInputsView(View):
                                 css_classes=["ctl-floor-unit"], **box)
         self.file_info = pn.pane.HTML("", css_classes=["floor-file-info"], stylesheets=[CSS], **box)
         self.message = MessagePane("msg-floor", "danger", margin=(2, 8))
-        self.head_f0 = w.FloatInput(label="head resonance f0 [Hz]", value=s.head_f0_hz, css_classes=["ctl-head-f0"], **box)
-        self.head_q = w.FloatInput(label="head Q", value=s.head_q, css_classes=["ctl-head-q"], **box)
-        self.target = w.FloatInput(label="gap target [pm rms]", value=s.target_pm, css_classes=["ctl-gap-target"], **box)
+        self.head_f0 = number_entry(s.head_f0_hz, label="head resonance f0 [Hz]", css_classes=["ctl-head-f0"], **box)
+        self.head_q = number_entry(s.head_q, label="head Q", css_classes=["ctl-head-q"], **box)
+        self.target = number_entry(s.target_pm, label="gap target [pm rms]", css_classes=["ctl-gap-target"], **box)
         self.example = w.Button(label="README example: 6 viton stages on VC-C", css_classes=["btn-worked-example"],
                                 color="default", **box)
         self.bindings = [
@@ -226,8 +226,8 @@ class BudgetInputsView(View):
             Binding(self.criterion, lambda v: s.submit(criterion=v, floor_source="criterion"), lambda: s.criterion, report=s),
             field_binding(self.quantity, s, "file_quantity"), field_binding(self.kind, s, "file_kind"),
             field_binding(self.unit, s, "file_unit"),
-            field_binding(self.head_f0, s, "head_f0_hz"), field_binding(self.head_q, s, "head_q"),
-            field_binding(self.target, s, "target_pm"),
+            entry_binding(self.head_f0, s, "head_f0_hz"), entry_binding(self.head_q, s, "head_q"),
+            entry_binding(self.target, s, "target_pm"),
         ]
         self.upload.param.watch(safe(s, self._on_upload, "reading the floor file"), "value")
         self.example.on_click(safe(s, lambda e: load_worked_example(self.state), "loading the worked example"))

@@ -3,8 +3,10 @@
 Every slider is paired with an exact numeric entry. Log quantities (M, K, C, f) use a slider over
 log10 of the value whose labels show the value itself. Sliders submit every step (``value``: a
 drag is a stream of changes, which the scheduler coalesces); entries on Enter/blur. Entries
-have no browser-side bounds on purpose: the state validates and explains (a client can send
-anything anyway). After a refusal the widget shows the last good value again.
+are text boxes with no browser-side bounds or keystroke filter on purpose: the state parses,
+validates and explains what was typed (a client can send anything anyway). After a refusal a
+slider shows the last good value again and an entry keeps the refused text, marked, until it is
+corrected (stm_vis_app/bindings.py).
 """
 
 from __future__ import annotations
@@ -18,8 +20,10 @@ import panel as pn
 from bokeh.models import CustomJSTickFormatter
 
 import vis_core as vc
-from stm_vis_app import a11y, help as helptext
-from stm_vis_app.bindings import Binding, close_all, field_binding
+from stm_vis_app import a11y
+from stm_vis_app import help as helptext
+from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, refused_field
+from stm_vis_app.coerce import entry_text
 from stm_vis_app.design import N_MAX, TABLE_COLUMNS
 from stm_vis_app.safety import safe
 from stm_vis_app.views.registry import View, register_view
@@ -152,28 +156,30 @@ class ControlsView(View):
         self.preset = w.Select(label="Preset (paper case)", options=preset_options(), value=d.preset,
                                css_classes=["ctl-preset"], sizing_mode="stretch_width")
         self.n = w.IntSlider(label="n stages", start=1, end=N_MAX, value=d.n, css_classes=["ctl-n"], **slider)
-        self.n_entry = w.IntInput(**a11y.hidden_label("n stages (typed)"), value=d.n, css_classes=["ctl-n-entry"], **entry)
+        self.n_entry = number_entry(d.n, **a11y.hidden_label("n stages (typed)"), css_classes=["ctl-n-entry"], **entry)
         self.mass = w.FloatSlider(label="M per stage [kg]", start=MASS_EXP[0], end=MASS_EXP[1], step=0.01,
                                   value=_exp(d.mass, *MASS_EXP), format=log_format(), css_classes=["ctl-mass"], **slider)
-        self.mass_entry = w.FloatInput(**a11y.hidden_label("M per stage [kg] (typed)"), value=d.mass, format="0.[00000]", css_classes=["ctl-mass-entry"], **entry)
+        self.mass_entry = number_entry(d.mass, **a11y.hidden_label("M per stage [kg] (typed)"), css_classes=["ctl-mass-entry"], **entry)
         self.k = w.FloatSlider(label="K [N/m]", start=K_EXP[0], end=K_EXP[1], step=0.01,
                                value=_exp(d.stiffness, *K_EXP), format=log_format(), css_classes=["ctl-k"], **slider)
-        self.k_entry = w.FloatInput(**a11y.hidden_label("K [N/m] (typed)"), value=d.stiffness, css_classes=["ctl-k-entry"], **entry)
+        self.k_entry = number_entry(d.stiffness, **a11y.hidden_label("K [N/m] (typed)"), css_classes=["ctl-k-entry"], **entry)
         self.c = w.FloatSlider(label="C [N·s/m]", start=C_EXP[0], end=C_EXP[1], step=0.01,
                                value=_exp(d.damping, *C_EXP), format=log_format(), css_classes=["ctl-c"], **slider)
-        self.c_entry = w.FloatInput(**a11y.hidden_label("C [N·s/m] (typed)"), value=d.damping, css_classes=["ctl-c-entry"], **entry)
+        self.c_entry = number_entry(d.damping, **a11y.hidden_label("C [N·s/m] (typed)"), css_classes=["ctl-c-entry"], **entry)
+        # A format of its own: a served slider cannot go back from a formatter to None.
         self.eta = w.FloatSlider(label="loss factor η", start=ETA_RANGE[0], end=ETA_RANGE[1], step=0.01,
-                                 value=min(d.loss_factor, ETA_RANGE[1]), css_classes=["ctl-eta"], **slider)
-        self.eta_entry = w.FloatInput(**a11y.hidden_label("loss factor η (typed)"), value=d.loss_factor, css_classes=["ctl-eta-entry"], **entry)
+                                 value=min(d.loss_factor, ETA_RANGE[1]), format="0[.]00", css_classes=["ctl-eta"],
+                                 **slider)
+        self.eta_entry = number_entry(d.loss_factor, **a11y.hidden_label("loss factor η (typed)"), css_classes=["ctl-eta-entry"], **entry)
         lo, hi = v.freq_range
         self.freq = w.RangeSlider(label="frequency range [Hz]", start=F_EXP[0], end=F_EXP[1], step=0.01,
                                   value=(_exp(lo, *F_EXP), _exp(hi, *F_EXP)), format=log_format(),
                                   css_classes=["ctl-freq"], **slider)
-        self.fmin_entry = w.FloatInput(label="f min [Hz]", value=lo, css_classes=["ctl-fmin-entry"], width=120, margin=(0, 8))
-        self.fmax_entry = w.FloatInput(label="f max [Hz]", value=hi, css_classes=["ctl-fmax-entry"], width=120, margin=(0, 8))
+        self.fmin_entry = number_entry(lo, label="f min [Hz]", css_classes=["ctl-fmin-entry"], width=120, margin=(0, 8))
+        self.fmax_entry = number_entry(hi, label="f max [Hz]", css_classes=["ctl-fmax-entry"], width=120, margin=(0, 8))
         self.target = w.FloatSlider(label="target attenuation [dB]", start=TARGET_RANGE[0], end=TARGET_RANGE[1], step=1,
                                     value=float(np.clip(v.target_db, *TARGET_RANGE)), css_classes=["ctl-target"], **slider)
-        self.target_entry = w.FloatInput(**a11y.hidden_label("target attenuation [dB] (typed)"), value=v.target_db, css_classes=["ctl-target-entry"], **entry)
+        self.target_entry = number_entry(v.target_db, **a11y.hidden_label("target attenuation [dB] (typed)"), css_classes=["ctl-target-entry"], **entry)
         self.stages = w.MultiChoice(label="also show stages (the top one is always drawn)", options=self._stage_options(d.n),
                                     value=list(v.stages), css_classes=["ctl-stages"], sizing_mode="stretch_width",
                                     placeholder="add a stage…")
@@ -202,16 +208,19 @@ class ControlsView(View):
         self.clear_k = w.Button(label="Remove K picked on the map", css_classes=["btn-clear-k"], sizing_mode="stretch_width",
                                 disabled=v.k_selected is None)
         klo, khi = v.k_range
-        self.kmin_entry = w.FloatInput(label="surface K min [N/m]", value=klo, css_classes=["ctl-kmin-entry"], width=120,
+        self.kmin_entry = number_entry(klo, label="surface K min [N/m]", css_classes=["ctl-kmin-entry"], width=120,
                                        margin=(0, 8))
-        self.kmax_entry = w.FloatInput(label="surface K max [N/m]", value=khi, css_classes=["ctl-kmax-entry"], width=120,
+        self.kmax_entry = number_entry(khi, label="surface K max [N/m]", css_classes=["ctl-kmax-entry"], width=120,
                                        margin=(0, 8))
         self.trend_c = w.TextInput(label="peak-trend C values [N·s/m]", value=csv_numbers(v.trend_dampings),
                                    css_classes=["ctl-trend-c"], sizing_mode="stretch_width")
-        # What each slider's label shows: its value, or words (one set of models per widget, swapped).
-        self._formats = {
-            sl.name: {"value": sl.format, "per stage": text_format("per stage (table below)"),
-                      "zero": text_format("0 (undamped; the slider starts at 0.01)")}
+        # What each slider's label says: its value, or words where the handle cannot show it. The
+        # title changes with the format: Bokeh redraws a slider's title when its title, value or
+        # show_value changes, not when only its format does (bokeh AbstractSliderView.connect_signals).
+        self._titles = {
+            sl: {"value": (sl.name, sl.format),
+                 "per stage": (f"{sl.name.replace(' per stage', '')} (per stage)", text_format("in the table below")),
+                 "zero": (f"{sl.name} (undamped)", text_format("0; the slider starts at 0.01"))}
             for sl in (self.mass, self.k, self.c, self.eta)}
         self._label_kind: dict = {}
         for widget, key in ((self.preset, "preset"), (self.mode, "mode"), (self.stages, "stages"),
@@ -238,6 +247,9 @@ class ControlsView(View):
         def b(widget, part, name, **kw):
             return field_binding(widget, part, name, **kw)
 
+        def e(widget, part, name, **kw):  # a text entry: the state parses it, a refusal keeps what was typed
+            return entry_binding(widget, part, name, **kw)
+
         def log_slider(widget, name, exp):
             return b(widget, d, name, to_state=slider_to_value, from_state=lambda y: _exp(y, *exp), **log)
 
@@ -246,25 +258,29 @@ class ControlsView(View):
 
         bindings = [
             Binding(self.preset, st.apply_preset, lambda: d.preset, report=d, what="the preset"),
-            b(self.n, d, "n"), b(self.n_entry, d, "n"),
-            log_slider(self.mass, "mass", MASS_EXP), b(self.mass_entry, d, "mass"),
-            log_slider(self.k, "stiffness", K_EXP), b(self.k_entry, d, "stiffness"),
-            log_slider(self.c, "damping", C_EXP), b(self.c_entry, d, "damping"),
+            b(self.n, d, "n"), e(self.n_entry, d, "n"),
+            log_slider(self.mass, "mass", MASS_EXP), e(self.mass_entry, d, "mass"),
+            log_slider(self.k, "stiffness", K_EXP), e(self.k_entry, d, "stiffness"),
+            log_slider(self.c, "damping", C_EXP), e(self.c_entry, d, "damping"),
             b(self.eta, d, "loss_factor", from_state=lambda y: float(np.clip(y, *ETA_RANGE)), **log),
-            b(self.eta_entry, d, "loss_factor"),
+            e(self.eta_entry, d, "loss_factor"),
             b(self.mode, d, "mode"),
             b(self.freq, v, "freq_range", to_state=lambda x: range_to_state(x, v.freq_range),
               from_state=lambda r: (_exp(r[0], *F_EXP), _exp(r[1], *F_EXP)), **log),
-            Binding(self.fmin_entry, lambda x: v.submit(freq_range=(x, v.freq_range[1])), lambda: v.freq_range[0], report=v),
-            Binding(self.fmax_entry, lambda x: v.submit(freq_range=(v.freq_range[0], x)), lambda: v.freq_range[1], report=v),
+            Binding(self.fmin_entry, lambda x: v.submit(freq_range=(x, v.freq_range[1])), lambda: v.freq_range[0], report=v,
+                    from_state=entry_text, refused=refused_field(v, "freq_range")),
+            Binding(self.fmax_entry, lambda x: v.submit(freq_range=(v.freq_range[0], x)), lambda: v.freq_range[1], report=v,
+                    from_state=entry_text, refused=refused_field(v, "freq_range")),
             b(self.target, v, "target_db", from_state=lambda y: float(np.clip(y, *TARGET_RANGE)), **log),
-            b(self.target_entry, v, "target_db"),
+            e(self.target_entry, v, "target_db"),
             b(self.stages, v, "stages", to_state=list, from_state=lambda s: [x for x in s if x < d.n]),
             b(self.compare, v, "compare"),
-            b(self.compare_n, v, "compare_n", from_state=csv_numbers),
-            Binding(self.kmin_entry, lambda x: v.submit(k_range=(x, v.k_range[1])), lambda: v.k_range[0], report=v),
-            Binding(self.kmax_entry, lambda x: v.submit(k_range=(v.k_range[0], x)), lambda: v.k_range[1], report=v),
-            b(self.trend_c, v, "trend_dampings", from_state=csv_numbers),
+            e(self.compare_n, v, "compare_n", from_state=csv_numbers),
+            Binding(self.kmin_entry, lambda x: v.submit(k_range=(x, v.k_range[1])), lambda: v.k_range[0], report=v,
+                    from_state=entry_text, refused=refused_field(v, "k_range")),
+            Binding(self.kmax_entry, lambda x: v.submit(k_range=(v.k_range[0], x)), lambda: v.k_range[1], report=v,
+                    from_state=entry_text, refused=refused_field(v, "k_range")),
+            e(self.trend_c, v, "trend_dampings", from_state=csv_numbers),
         ]
         self.pin.on_click(safe(st.pins, lambda e: st.pin_current(), "pinning the design"))
         self.clear_pins.on_click(safe(st.pins, lambda e: st.pins.clear(), "clearing the pins"))
@@ -299,9 +315,10 @@ class ControlsView(View):
                 kind = "zero"
             else:
                 kind = "value"
-            if self._label_kind.get(slider.name) != kind:
-                self._label_kind[slider.name] = kind
-                slider.format = self._formats[slider.name][kind]
+            if self._label_kind.get(slider) != kind:
+                self._label_kind[slider] = kind
+                title, format_ = self._titles[slider][kind]
+                slider.param.update(format=format_, name=title)  # the format first: the title redraws with it
         if self.undo.disabled != (not d.can_undo):
             self.undo.disabled = not d.can_undo
         if self.clear_k.disabled != (v.k_selected is None):

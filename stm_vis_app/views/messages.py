@@ -17,14 +17,23 @@ from stm_vis_app.coerce import clip_text
 MAX_MESSAGE_CHARS = 1000
 
 CSS = """
-.msg { border-radius: 6px; padding: 6px 10px; font-family: system-ui, sans-serif; font-size: 13px; line-height: 1.35; }
+.msg { border-radius: 6px; padding: 6px 10px; font-family: system-ui, sans-serif; font-size: 13px; line-height: 1.35;
+       white-space: pre-line; overflow-wrap: anywhere; }
 .msg.danger { background: #ffebe9; border: 1px solid #ff818266; color: #82071e; }
 .msg.info { background: #ddf4ff; border: 1px solid #54aeff66; color: #0a3069; }
 """
 
 
 def message_html(text: str, kind: str) -> str:
-    return f'<div class="msg {kind}" role="{"alert" if kind == "danger" else "status"}">{html.escape(clip_text(text, MAX_MESSAGE_CHARS))}</div>'
+    """One message box; each line of ``text`` (one refusal a line) printable and escaped."""
+    lines, room = [], MAX_MESSAGE_CHARS
+    for line in text.split("\n"):
+        if room <= 1:
+            break
+        lines.append(clip_text(line, room))
+        room -= len(lines[-1]) + 1
+    text = "\n".join(lines)
+    return f'<div class="msg {kind}" role="{"alert" if kind == "danger" else "status"}">{html.escape(text)}</div>'
 
 
 class MessagePane:
@@ -45,7 +54,12 @@ class MessagePane:
 
 
 class MessagesView:
-    """The key strip's messages: the last refused design/view/pins input, and notes."""
+    """The key strip's messages: every refused design/view/pins input still standing, and notes.
+
+    A refusal belongs to the inputs it is about (:class:`stm_vis_app.parts.Part`): it is shown
+    while it stands and goes when one of its inputs is accepted, whatever else changes meanwhile.
+    The note about the last accepted design change lasts until the next change; the info line is
+    a condition of the design (no peak above 0 dB), redrawn with it."""
 
     def __init__(self, session):
         self.error_pane = MessagePane("msg-error", "danger")
@@ -55,9 +69,9 @@ class MessagesView:
         state = session.state
         self._design = state.parts.get("design")
         self._parts = [state.parts[k] for k in ("design", "view", "pins", "page") if k in state.parts]
-        self._watchers = [(p, p.param.watch(self._on_error, ["error_count"])) for p in self._parts]
-        keys = {p.KEY for p in self._parts}
-        state.on_change(lambda names: self._on_accepted(names, keys), first=True)  # before the redraw reports
+        self._watchers = [(p, p.param.watch(self._on_error, ["error", "error_count"])) for p in self._parts]
+        state.on_change(self._on_accepted, first=True)  # before the redraw reports
+        self._on_error()  # what a link refused before the page was built
 
     @property
     def error_text(self) -> str:
@@ -71,16 +85,17 @@ class MessagesView:
     def info_text(self) -> str:
         return self.info_pane.text
 
-    def _on_error(self, event) -> None:
-        self.show_error(event.obj.error)
+    def _on_error(self, *_events) -> None:
+        """Every part's standing refusals, design first, then once what the plots keep."""
+        lines, suffixes = [], []
+        for p in self._parts:
+            for line in p.error.splitlines():
+                target = suffixes if line == p.REFUSAL_SUFFIX else lines
+                if line and line not in target:
+                    target.append(line)
+        self.show_error("\n".join(lines + suffixes))
 
-    def _on_accepted(self, names: set[str], keys: set[str]) -> None:
-        """An accepted change of the design, the view or the pins: the last refusal no longer applies."""
-        if self.error_pane.text and any(n.partition(".")[0] in keys for n in names):
-            for p in self._parts:
-                if p.error:
-                    p.error = ""
-            self.show_error("")
+    def _on_accepted(self, names: set[str]) -> None:
         if any(n.startswith("design.") for n in names) and self._design is not None:
             self.note_pane.show(getattr(self._design, "notice", ""))  # a note lasts until the next change
 

@@ -100,7 +100,7 @@ def test_target_and_criterion_change_the_verdict(view):
 
 def test_head_controls_change_the_gap(view):
     before = float(data_attr(view.verdict.object, "gap-pm"))
-    view.head_f0.value = 16000.0  # twice as stiff: below resonance |H| ≈ (f/f0)², so the gap ≈ /4
+    view.head_f0.value = "16000"  # twice as stiff: below resonance |H| ≈ (f/f0)², so the gap ≈ /4
     after = float(data_attr(view.verdict.object, "gap-pm"))
     # (f/f0)² holds to r²/Q² ≈ 1e-5 at the 21 Hz fundamental, where almost all the noise is.
     assert after == pytest.approx(before / 4, rel=0.01)
@@ -122,8 +122,8 @@ def test_fig6_question_closed_form(view):
 
 def test_refused_head_value_keeps_last_and_resets_widget(view):
     errors = view.inputs.error_count
-    view.head_f0.value = -5.0
-    assert view.inputs.head_f0_hz == 8000.0 and view.head_f0.value == 8000.0
+    view.head_f0.value = "-5"
+    assert view.inputs.head_f0_hz == 8000.0 and view.head_f0.value == "-5"  # kept, marked, until corrected
     assert view.inputs.error_count == errors + 1
     assert "head resonance f0" in view.inputs.error and "-5" in view.inputs.error
     assert view.message.visible

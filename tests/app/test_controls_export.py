@@ -27,10 +27,10 @@ def test_log_slider_steps_set_the_value(page):
     c, d, v = controls(page), page.state.design, page.state.view
     c.k.value = 3.0  # a slider step (a drag is a stream of these; each one is a change)
     assert d.stiffness == pytest.approx(1e3, rel=1e-12)  # 10**3.0: float rounding only
-    assert c.k_entry.value == d.stiffness
+    assert c.k_entry.value == "1000"  # the entry shows the exact value as text
     c.freq.value = (0.0, 2.0)
     assert v.freq_range == pytest.approx((1.0, 100.0), rel=1e-12)  # 10**0, 10**2: float rounding only
-    assert c.fmin_entry.value == pytest.approx(1.0, rel=1e-12)  # same value mirrored back
+    assert float(c.fmin_entry.value) == pytest.approx(1.0, rel=1e-12)  # same value mirrored back
 
 
 def test_a_drag_is_not_echoed_back_to_the_slider(page):
@@ -53,7 +53,7 @@ def test_log_sliders_give_the_value_their_label_shows(page, exponent, value):
 
 def test_dragging_one_end_of_the_frequency_range_keeps_the_other_exact(page):
     c, v = controls(page), page.state.view
-    c.fmin_entry.value = 0.5  # log10(0.5) = -0.30103: not a slider step
+    c.fmin_entry.value = "0.5"  # log10(0.5) = -0.30103: not a slider step
     assert v.freq_range[0] == 0.5
     lo_pos = c.freq.value[0]
     c.freq.value = (lo_pos, 3.3)  # drag f max only
@@ -64,22 +64,32 @@ def test_dragging_one_end_of_the_frequency_range_keeps_the_other_exact(page):
 
 def test_entries_give_exact_values_including_zero_damping(page):
     c, d = controls(page), page.state.design
-    c.c_entry.value = 0.0
+    c.c_entry.value = "0"
     assert d.damping == 0.0
     assert c.c.value == c.c.start  # log slider parks at its left end
-    c.n_entry.value = 12
+    c.n_entry.value = "12"
     assert d.n == 12 and c.n.value == 12
 
 
-@pytest.mark.parametrize("widget, bad", [("k_entry", None), ("k_entry", -3.0), ("n_entry", 99), ("mass_entry", 0.0),
-                                         ("fmin_entry", 1e5), ("target_entry", 20.0), ("compare_n", "4, x")])
-def test_a_refused_entry_reverts_to_the_last_good_value(page, widget, bad):
+@pytest.mark.parametrize("widget, bad, words", [
+    ("k_entry", "", "K (stiffness) cannot be empty"), ("k_entry", "-3", "K (stiffness) cannot be -3:"),
+    ("n_entry", "99", "an integer from 1 to"), ("n_entry", "2.5", "n (number of stages) cannot be 2.5:"),
+    ("mass_entry", "0", "a number from 0.0001 to 1,000 kg"), ("mass_entry", "abc", "M (mass per stage) cannot be 'abc'"),
+    ("fmin_entry", "1e5", "frequency range"), ("target_entry", "20", "target"), ("compare_n", "4, x", "'x'"),
+    ("k_entry", "9" * 5000, "a text of 5000 characters"),
+])
+def test_a_refused_entry_keeps_what_was_typed_until_it_is_corrected(page, widget, bad, words):
     w = getattr(controls(page), widget)
     good = w.value
     revision = page.scheduler.revision
     w.value = bad
-    assert page.messages.error.visible
-    assert w.value == good
+    msg = page.messages.error_text
+    assert page.messages.error.visible and words in msg and "The plots keep the last valid design." in msg, msg
+    assert len(msg) < 400  # a 5000-character entry is never quoted whole
+    assert w.value == bad and "entry-refused" in w.css_classes  # the box shows what the message is about
+    assert page.scheduler.revision == revision
+    w.value = good  # typing the old value again answers the refusal, although nothing changes
+    assert not page.messages.error.visible and "entry-refused" not in w.css_classes
     assert page.scheduler.revision == revision
 
 
@@ -95,7 +105,7 @@ def test_choosing_a_preset_sets_every_widget(page):
     assert c.k_entry.disabled and c.k.disabled  # per-stage: the table is the source
     c.preset.value = "fig2"
     assert c.compare.value == "n values" and c.compare_n.value == "4, 6, 8" and not c.table.visible
-    assert c.k_entry.value == 8.1e4 and c.c_entry.value == 5.0 and c.n_entry.value == 4
+    assert c.k_entry.value == "81000" and c.c_entry.value == "5" and c.n_entry.value == "4"
 
 
 def test_table_edits_validate_and_revert(page):

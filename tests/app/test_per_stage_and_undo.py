@@ -76,7 +76,7 @@ def test_a_drag_is_one_undo_step(page):
 def test_undo_button_follows_the_history(page):
     c, d = page.views["controls"], page.state.design
     assert c.undo.disabled
-    c.n_entry.value = 4
+    c.n_entry.value = "4"
     assert not c.undo.disabled
     c.undo.clicks += 1
     assert d.n == 6 and c.undo.disabled
@@ -95,17 +95,19 @@ def test_per_stage_sliders_are_disabled_and_say_where_the_values_are(page):
     assert st.apply_preset("fig6")
     for slider in (c.mass, c.k, c.c, c.eta):
         assert slider.disabled
-        assert "per stage (table below)" in slider.format.code  # the label's value, not stage 1's number
+        # The label says where the values are, not stage 1's number.
+        assert slider.name.endswith(" (per stage)") and "in the table below" in slider.format.code
     assert st.design.submit(mode="uniform")
-    assert not c.mass.disabled and "Math.pow(10, tick)" in c.mass.format.code and c.eta.format is None
+    assert not c.mass.disabled and c.mass.name == "M per stage [kg]" and "Math.pow(10, tick)" in c.mass.format.code
+    assert c.eta.name == "loss factor η" and isinstance(c.eta.format, str)  # a served slider refuses None again
 
 
 def test_zero_damping_label_says_zero(page):
     c, d = page.views["controls"], page.state.design
-    c.c_entry.value = 0.0
+    c.c_entry.value = "0"
     assert d.damping == 0.0
-    assert "0 (undamped" in c.c.format.code  # the handle sits at 0.01, its label says 0
+    assert c.c.name == "C [N·s/m] (undamped)" and "0; the slider starts at 0.01" in c.c.format.code  # handle at 0.01
     keys = page.views["keys"].drawn
     assert keys["main-peak gain"] == "unbounded (undamped)"
-    c.c_entry.value = 2.0
-    assert "Math.pow(10, tick)" in c.c.format.code
+    c.c_entry.value = "2"
+    assert c.c.name == "C [N·s/m]" and "Math.pow(10, tick)" in c.c.format.code

@@ -101,7 +101,7 @@ def test_one_user_action_is_one_change(state):
 
 def test_frequency_range_must_increase(state):
     assert state.view.submit(freq_range=(100.0, 10.0)) is False
-    assert "lower end below the upper end" in state.view.error
+    assert "lower end must be below its upper end" in state.view.error
     assert state.view.freq_range == (1.0, 1e4)
 
 

@@ -240,12 +240,12 @@ def test_the_paper_says_when_a_preset_is_active(page):
 def test_bad_input_shows_a_plain_text_message_and_keeps_the_plots(page):
     before = top(page)["db"]
     controls = page.views["controls"]
-    controls.k_entry.value = -5.0
+    controls.k_entry.value = "-5"
     assert page.messages.error.visible
-    assert page.messages.error_text.startswith("K (stiffness) cannot be -5")
-    assert controls.k_entry.value == 8.1e4  # the entry shows the last good value again
+    assert page.messages.error_text.startswith("K (stiffness) cannot be -5:")
+    assert page.state.design.stiffness == 8.1e4  # the design is the last good one
     assert top(page)["db"] is before
-    controls.k_entry.value = 1000.0  # the session keeps working
+    controls.k_entry.value = "1000"  # the session keeps working
     assert not page.messages.error.visible and page.state.design.stiffness == 1000.0
 
 

@@ -134,7 +134,10 @@ def test_refusals_are_written_for_a_person(part, change):
     s = SessionState()
     assert not s.parts[part].submit(**change)
     msg = s.parts[part].error
-    assert " cannot be " in msg and ("it takes" in msg or "lower end" in msg), msg
+    if change == {"floor_source": "file"}:  # valid later: the sentence says what to do first
+        assert "no measured floor file yet" in msg and "upload" in msg, msg
+    else:
+        assert " cannot be " in msg and ("it takes" in msg or "lower end" in msg), msg
     for code_like in ("was refused", "expected ", "source = ", "1e+06", "= (empty)"):
         assert code_like not in msg, msg
     assert msg.endswith(".")

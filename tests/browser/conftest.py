@@ -175,8 +175,10 @@ def dashboard(shared_dashboard, browser, dashboard_server, request):
         except RuntimeError as exc:
             shared_dashboard["broken"] = str(exc)
             pytest.fail(str(exc), pytrace=False)
-    # Skip the reset when nothing was accepted since the last one (read-only and refusal tests).
-    if dash.page.evaluate("() => window.__stmResetRevision") != bh.status(dash.page)["revision"]:
+    # Skip the reset when nothing was accepted since the last one and no refusal stands (read-only
+    # tests); a standing refusal keeps its refused text in its entry until the preset answers it.
+    if (dash.page.evaluate("() => window.__stmResetRevision") != bh.status(dash.page)["revision"]
+            or bh.error_text(dash.page) is not None):
         bh.reset_to_preset(dash.page, BASE_PRESET)
         dash.page.evaluate("(r) => { window.__stmResetRevision = r; }", bh.status(dash.page)["revision"])
     bh.scroll_to_top(dash.page)

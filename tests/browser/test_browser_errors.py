@@ -15,12 +15,30 @@ def snapshot(dash) -> dict:
 
 
 def type_keys(page, css, text):
-    """Type like a user (numeric entries filter letters as they are typed), then Enter."""
+    """Type like a user, key by key, then Enter (a NumericInput would drop the letters here)."""
     box = bh.entry_input(page, css)
     box.click()
     box.fill("")
     box.type(text)
     box.press("Enter")
+
+
+def refused_mark(page, css) -> bool:
+    """Whether the entry is marked as refused (the class on its widget's host element)."""
+    return page.locator(f".{css}").first.evaluate("(el) => el.classList.contains('entry-refused')")
+
+
+def wait_for_message(page, pred, timeout_s: float = 20.0) -> str | None:
+    """Poll the visible error message until ``pred(text)`` holds (a refusal answered without any
+    change to the design sends no new revision to wait for)."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while True:
+        text = bh.error_text(page)
+        if pred(text) or time.monotonic() > deadline:
+            return text
+        page.wait_for_timeout(100)
 
 
 @pytest.mark.parametrize(
@@ -43,10 +61,14 @@ def test_bad_value_shows_message_and_keeps_last_design(dashboard, i, action, wor
     assert st["revision"] == rev, "a refused value must not count as a design change"
     msg = bh.error_text(page)
     assert msg, "no visible .msg-error after a refused value"
-    assert words in msg and "cannot be" in msg and "it takes" in msg, msg
+    assert words in msg and "cannot be" in msg and ("it takes" in msg or "must be" in msg), msg
     assert snapshot(dashboard) == before, "the plots or numbers changed after a refused value"
-    # The entries show the last good design again.
-    assert bh.entry_value(page, "ctl-k-entry").replace(",", "") in ("81200", "81,200")
+    # The refused box keeps what was typed, marked, so that it can be corrected; the others show
+    # the design that is drawn.
+    if i == 0:
+        assert bh.entry_value(page, "ctl-k-entry") == "-5" and refused_mark(page, "ctl-k-entry")
+    else:
+        assert bh.entry_value(page, "ctl-k-entry") == "81200" and not refused_mark(page, "ctl-k-entry")
     if i == 0:  # once: a good value afterwards is drawn and clears the message
         dashboard.change(lambda: bh.fill_entry(page, "ctl-k-entry", "90000"))
         assert bh.error_text(page) is None
@@ -71,3 +93,35 @@ def test_bad_table_cell_is_refused(dashboard):
     assert snapshot(dashboard) == before
     masses = [float(t) for t in page.locator('.table-stages .tabulator-cell[tabulator-field="M [kg]"]').all_inner_texts()]
     assert masses == pytest.approx([0.03] * 6), "the table should show the last good masses again"
+
+
+def test_text_in_number_boxes_is_explained_until_corrected(dashboard):
+    """"2.5" into n and "abc" into M reach the server (no keystroke filter), are refused with what
+    was wrong and what is valid, and keep the last good design; "4 6 8" is a list of n values.
+    Each message goes when its own box is corrected, even to the value it kept."""
+    page = dashboard.page
+    before = snapshot(dashboard)
+    dashboard.refuse(lambda: type_keys(page, "ctl-n-entry", "2.5"))
+    dashboard.refuse(lambda: type_keys(page, "ctl-mass-entry", "abc"))
+    msg = bh.error_text(page)
+    assert "n (number of stages) cannot be 2.5: it takes an integer from 1 to" in msg, msg
+    assert "M (mass per stage) cannot be 'abc': it takes a number from 0.0001 to 1,000 kg." in msg, msg
+    assert "The plots keep the last valid design." in msg
+    assert snapshot(dashboard) == before, "a refused value changed the plots or the numbers"
+    assert bh.entry_value(page, "ctl-n-entry") == "2.5" and refused_mark(page, "ctl-n-entry")
+    assert bh.entry_value(page, "ctl-mass-entry") == "abc" and refused_mark(page, "ctl-mass-entry")
+
+    dashboard.change(lambda: type_keys(page, "ctl-compare-n", "2, 3"))
+    dashboard.change(lambda: type_keys(page, "ctl-compare-n", "4 6 8"))  # blanks separate values too
+    assert bh.entry_value(page, "ctl-compare-n") == "4, 6, 8"
+    msg = bh.error_text(page)
+    assert "n values" not in msg and "cannot be 2.5" in msg and "'abc'" in msg, msg  # other inputs' messages stay
+
+    type_keys(page, "ctl-n-entry", "6")  # n corrected to the value it kept: no design change
+    msg = wait_for_message(page, lambda t: t is not None and "cannot be 2.5" not in t)
+    assert msg is not None and "cannot be 2.5" not in msg and "'abc'" in msg, msg
+    assert not refused_mark(page, "ctl-n-entry")
+    type_keys(page, "ctl-mass-entry", "0.03")
+    assert wait_for_message(page, lambda t: t is None) is None, "the message stayed after every box was corrected"
+    assert not refused_mark(page, "ctl-mass-entry")
+    assert bh.design_line(page)["M"] == 0.03 and bh.design_line(page)["n"] == 6
