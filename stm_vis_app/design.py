@@ -228,3 +228,20 @@ def build_stack(values: dict) -> vc.Stack:
     if values["mode"] == "uniform":
         return vc.Stack.uniform(values["n"], values["mass"], values["stiffness"], values["damping"], values["loss_factor"])
     return vc.Stack(*(per_stage(values, name) for name in TABLE_COLUMNS.values()))
+
+
+#: Unloaded rubber heights accepted [mm]: a 0.1 mm film to a 1 m pad.
+RUBBER_HEIGHT_BOUNDS_MM = (0.1, 1000.0)
+
+
+class SagInputs(Part):
+    """What the static-sag check needs beyond the design: the rubber's unloaded height h.
+
+    h is entered in mm (the unit a pad or an O-ring cross-section is quoted in); the strain
+    x/h it gives is dimensionless. None: not known, and the check says it needs the geometry."""
+
+    KEY = "sag"
+    FIELDS = {"rubber_height_mm": Field("unloaded rubber height h", "mm", url="h")}
+
+    rubber_height_mm = param.Number(None, allow_None=True, bounds=RUBBER_HEIGHT_BOUNDS_MM,
+                                    doc="Unloaded height of each rubber element [mm] (None: not known).")

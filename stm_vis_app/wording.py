@@ -136,3 +136,56 @@ def two_head_figures(*, rule_hz: float, target_db: float, floor_f0_hz: float, fl
     budget = (f"The budget's “lowest head f0” asks the same question of the whole floor spectrum: on {floor_label}, "
               f"with Q = {head_q:g}, {need}.")
     return f"{rule} {budget}"
+
+
+# ----------------------------------------------------------------------------------------------
+# Static sag
+# ----------------------------------------------------------------------------------------------
+
+def length(x_m: float, digits: int = 3) -> str:
+    """A length [m] as '92.5 µm' / '1.23 mm' / '4.5 cm' / '981 m'."""
+    if not math.isfinite(x_m):
+        return "—"
+    a = abs(x_m)
+    if a == 0:
+        return "0 m"
+    if a < 1e-3:
+        return f"{number(x_m * 1e6, digits)} µm"
+    if a < 1e-2:
+        return f"{number(x_m * 1e3, digits)} mm"
+    if a < 1.0:
+        return f"{number(x_m * 1e2, digits)} cm"
+    return f"{number(x_m, digits)} m"
+
+
+def percent(x: float) -> str:
+    """A fraction as a percentage with at most 3 digits ('7.1 %', '150 %')."""
+    return f"{number(100 * x, 3 if x < 10 else 4)} %"
+
+
+def sag_sentence(*, n: int, load_n: float, deflection_m: float, total_m: float) -> str:
+    """What the static load does to the stack, in one sentence."""
+    bottom = "the only element" if n == 1 else "element 1 (on the floor)"
+    top = "its plate sits" if n == 1 else "the top plate sits"
+    return (f"Under the weight above it, {bottom} carries {number(load_n)} N and is compressed by "
+            f"{length(deflection_m)}; {top} {length(total_m)} lower than on unloaded rubber.")
+
+
+def strain_verdict(*, worst_strain: float, worst_element: int, limit: float, n: int, beyond: int = 1) -> str:
+    """'' when every element stays inside the linear range, else what is wrong and what to do
+    (``beyond``: how many of the n elements are past the limit)."""
+    if worst_strain <= limit:
+        return ""
+    which = "The rubber" if n == 1 else f"Element {worst_element}"
+    if n > 1 and beyond > 1:
+        every = "All" if beyond == n else f"{beyond} of the"
+        which = f"{every} {n} elements are beyond the {percent(limit)} linear range; element {worst_element}"
+    if worst_strain >= 1:
+        how = "by more than its whole height: the static load would crush it"
+    elif n > 1 and beyond > 1:
+        how = f"by {percent(worst_strain)} of its height"
+    else:
+        how = f"by {percent(worst_strain)} of its height, beyond the {percent(limit)} linear range of rubber pads"
+    return (f"{which} is compressed {how}. Beyond the linear range K is no longer constant (the rubber "
+            f"stiffens), so the curves above, which assume a constant K, do not hold. Use a stiffer or taller "
+            f"rubber, or lighter plates.")

@@ -537,13 +537,10 @@ SCREENSHOT_MASKS = (".app-status",)
 
 def preset_labels() -> dict[str, str]:
     """{case id: label shown in the preset selector}.  Panel's Select sends labels, not ids, so
-    the label is what we pick; it is '<figure>: <title>' of vis_core.PAPER_CASES (app/views/
-    controls.py: preset_options) -- if that format changes, picking a preset fails loudly."""
-    import vis_core as vc
+    the label is what we pick: the app's own short names (stm_vis_app/views/controls.py)."""
+    from stm_vis_app.views.controls import preset_options
 
-    labels = {"custom": "custom (your design)"}
-    labels.update({cid: f"{case.figure}: {case.title}" for cid, case in vc.PAPER_CASES.items()})
-    return labels
+    return {cid: label for label, cid in preset_options().items()}
 
 
 def current_preset(page) -> str:

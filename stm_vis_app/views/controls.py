@@ -104,11 +104,39 @@ def _close(a, b, tol=1e-9) -> bool:
     return a is not None and b is not None and abs(float(a) - float(b)) <= tol
 
 
+#: Short names of the paper cases for the preset list (a native select cuts a long option at its
+#: width); the full description is shown below the select (:func:`preset_description`).
+PRESET_LABELS = {
+    "fig2": "Fig. 2: n = 4, 6, 8; M = 0.03 kg",
+    "fig3": "Fig. 3: n = 4, 6, 8; M = 0.3 kg",
+    "fig4a": "Fig. 4(a): surface, C = 1 N·s/m",
+    "fig4b": "Fig. 4(b): surface, C = 10 N·s/m",
+    "fig4c": "Fig. 4(c): surface, C = 100 N·s/m",
+    "fig5": "Fig. 5, Eq. 8: main peak vs K",
+    "fig6": "Fig. 6: the paper's STM stack",
+    "viton": "Sec. II: measured viton rings",
+}
+CUSTOM_LABEL = "custom (your design)"
+
+
+def preset_label(case_id: str) -> str:
+    """The case's name in the preset list (a case without a short name: its figure)."""
+    if case_id == "custom":
+        return CUSTOM_LABEL
+    return PRESET_LABELS.get(case_id) or vc.PAPER_CASES[case_id].figure
+
+
 def preset_options() -> dict:
-    opts = {"custom (your design)": "custom"}
-    for cid, case in vc.PAPER_CASES.items():
-        opts[f"{case.figure}: {case.title}"] = cid
-    return opts
+    """{label shown: case id}, custom first."""
+    return {preset_label(cid): cid for cid in ("custom", *vc.PAPER_CASES)}
+
+
+def preset_description(case_id: str) -> str:
+    """The whole description of a paper case, below the select ('' for a custom design)."""
+    if case_id == "custom":
+        return ""
+    case = vc.PAPER_CASES[case_id]
+    return f"{case.figure}: {case.title}"
 
 
 def table_frame(design) -> pd.DataFrame:
@@ -155,6 +183,9 @@ class ControlsView(View):
         entry = dict(width=110, margin=(14, 8, 0, 0))
         self.preset = w.Select(label="Preset (paper case)", options=preset_options(), value=d.preset,
                                css_classes=["ctl-preset"], sizing_mode="stretch_width")
+        self.preset_about = pn.pane.HTML(self._preset_about_html(d.preset), css_classes=["preset-description"],
+                                         sizing_mode="stretch_width", margin=(0, 10, 2, 10), visible=d.preset != "custom")
+        self._about_for = d.preset
         self.n = w.IntSlider(label="n stages", start=1, end=N_MAX, value=d.n, css_classes=["ctl-n"], **slider)
         self.n_entry = number_entry(d.n, **a11y.hidden_label("n stages (typed)"), css_classes=["ctl-n-entry"], **entry)
         self.mass = w.FloatSlider(label="M per stage [kg]", start=MASS_EXP[0], end=MASS_EXP[1], step=0.01,
@@ -236,6 +267,13 @@ class ControlsView(View):
 
     # -- wiring -----------------------------------------------------------------------------------
     @staticmethod
+    def _preset_about_html(case_id: str) -> str:
+        import html
+
+        text = preset_description(case_id)
+        return (f"<div style='font-size:12px;line-height:1.3;color:#57606a'>{html.escape(text)}</div>" if text else "")
+
+    @staticmethod
     def _stage_options(n: int) -> dict:
         return {f"stage {i}" + (" (base)" if i == 1 else ""): i for i in range(1, n)}
 
@@ -305,6 +343,9 @@ class ControlsView(View):
             self.stages.options = options
         for bnd in self.bindings:
             bnd.sync()
+        if self._about_for != d.preset:
+            self._about_for = d.preset
+            self.preset_about.param.update(object=self._preset_about_html(d.preset), visible=d.preset != "custom")
         for widget in (self.mass, self.mass_entry, self.k, self.k_entry, self.c, self.c_entry, self.eta, self.eta_entry):
             if widget.disabled != per_stage:
                 widget.disabled = per_stage
@@ -347,6 +388,7 @@ class ControlsView(View):
 
         return pn.Column(
             self.preset,
+            self.preset_about,
             heading("Design"),
             pair(self.n, self.n_entry, "n"),
             self.mode,

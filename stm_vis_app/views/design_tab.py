@@ -1,10 +1,11 @@
-"""The first tab, "Stack design": the Bode view, the 3D surface beside the map, the peak trend
-beside its fits, and the paper's Eq. 8 beside ours."""
+"""The first tab, "Stack design": the Bode view, the modes, the static sag, the 3D surface beside
+the map, the peak trend beside its fits, and the paper's Eq. 8 beside ours."""
 
 from __future__ import annotations
 
 import panel as pn
 
+from stm_vis_app.design import SagInputs
 from stm_vis_app.layout import responsive_row
 from stm_vis_app.views.registry import Tab, register_tab
 
@@ -20,6 +21,7 @@ def design_layout(views: dict, session):
             pn.Card(views["modes"].table, title="Modes: natural frequencies and damping ratios", **CARD),
             pn.Card(views["modes"].panel(), title="Mode shapes", **CARD),
         ),
+        pn.Card(views["sag"].panel(), title="Static sag: how far the plates above compress each rubber element", **CARD),
         responsive_row(
             pn.Card(views["surface"].panel(), title="Surface (Fig. 4): top stage over K and f; drag to rotate", **CARD),
             pn.Card(views["map"].panel(), title="Map: the same data; tap a K to see its curve above", **CARD),
@@ -34,4 +36,4 @@ def design_layout(views: dict, session):
     )
 
 
-register_tab(Tab("design", "Stack design", order=0, layout=design_layout))
+register_tab(Tab("design", "Stack design", order=0, parts=(SagInputs,), layout=design_layout))

@@ -223,3 +223,24 @@ def test_main_builds_a_page_outside_the_server():
     code = "import runpy; runpy.run_path('app/main.py', run_name='__main__')"
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
+
+
+def test_every_paper_case_has_a_short_preset_name_and_its_description_below():
+    from stm_vis_app.views.controls import PRESET_LABELS, preset_description
+
+    options = preset_options()
+    assert set(options.values()) == {"custom", *vc.PAPER_CASES}
+    assert set(PRESET_LABELS) == set(vc.PAPER_CASES)  # a new case needs a short name
+    # 34 characters of 14 px system-ui fit the sidebar's select (the browser test measures it).
+    assert max(len(label) for label in options) <= 34
+    for cid, case in vc.PAPER_CASES.items():
+        assert case.figure in preset_description(cid) and case.title in preset_description(cid)
+
+
+def test_the_preset_description_follows_the_preset(page):
+    c = controls(page)
+    assert not c.preset_about.visible
+    c.preset.value = "fig6"
+    assert c.preset_about.visible and "five 0.026 kg plates under a 0.636 kg top mass" in c.preset_about.object
+    page.state.design.submit(damping=2.0)  # the design is no longer the paper's
+    assert not c.preset_about.visible
