@@ -161,7 +161,8 @@ def number_list(label: str, value, lo: float, hi: float, unit: str = "", *, inte
                 max_items: int = 30, unique_sorted: bool = False) -> list:
     """A list of numbers, each in [lo, hi]; text like ``"4, 6, 8"`` or ``"4 6 8"`` is split."""
     items = _items(label, value, max_items)
-    out = [number(f"{label} #{i + 1}", v, lo, hi, unit, integer=integer) for i, v in enumerate(items)]
+    out = [number(f"{label} (value {i + 1})" if len(items) > 1 else label, v, lo, hi, unit, integer=integer)
+           for i, v in enumerate(items)]
     return sorted(set(out)) if unique_sorted else out
 
 

@@ -16,6 +16,7 @@ import vis_core as vc
 from stm_vis_app import limits
 from stm_vis_app.coerce import InputError
 from stm_vis_app.coerce import shown as coerce_text
+from stm_vis_app.wording import plain
 from stm_vis_app.parts import BoundedList, Field, Part, StrictInteger, same
 
 N_MAX = limits.MAX_STAGES  # 30 unless STM_VIS_MAX_STAGES lowers it
@@ -103,8 +104,8 @@ class Design(Part):
     def short_label(self) -> str:
         s = self.stack
         if s.is_uniform:
-            return f"n={s.n}, M={s.masses[0]:g}, K={s.stiffnesses[0]:g}, C={s.dampings[0]:g}"
-        return f"n={s.n}, per stage, total {s.total_mass:g} kg"
+            return f"n={s.n}, M={plain(s.masses[0])}, K={plain(s.stiffnesses[0])}, C={plain(s.dampings[0])}"
+        return f"n={s.n}, per stage, total {plain(s.total_mass)} kg"
 
     # -- input ------------------------------------------------------------------------------------
     def check(self, clean: dict) -> None:
@@ -204,9 +205,9 @@ def discarded_table(previous: dict, now: dict) -> str:
     """The note shown when uniform mode replaced a per-stage table (values before and after)."""
     masses = per_stage(previous, "masses")
     top = masses[-1] if len(set(masses)) > 1 else None
-    kept = (f"every stage now has M = {now['mass']:g} kg, K = {now['stiffness']:g} N/m, "
-            f"C = {now['damping']:g} N·s/m, η = {now['loss_factor']:g}")
-    lost = f" (the {top:g} kg top plate is gone)" if top is not None else ""
+    kept = (f"every stage now has M = {plain(now['mass'])} kg, K = {plain(now['stiffness'])} N/m, "
+            f"C = {plain(now['damping'])} N·s/m, η = {plain(now['loss_factor'])}")
+    lost = f" (the {plain(top)} kg top plate is gone)" if top is not None else ""
     return f"Uniform mode: {kept}{lost}. “Undo” brings the per-stage table back."
 
 

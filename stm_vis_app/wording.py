@@ -14,9 +14,33 @@ import math
 MINUS = "\u2212"
 
 
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _written(text: str) -> str:
+    """Python's '3e+04' / '1.2e-05' as a person writes them: 30000, 1.2×10⁻⁵ (a real minus sign)."""
+    if "e" in text and text.lstrip("-").replace(".", "").replace("e", "").replace("+", "").replace("-", "").isdigit():
+        mantissa, exp = text.split("e")
+        e = int(exp)
+        if 0 <= e < 7:  # a whole number too long for the digits asked: write it out (3e+04 -> 30000)
+            text = f"{float(text):.0f}"
+        else:
+            text = f"{mantissa}×10{str(e).translate(_SUPERSCRIPT)}"
+    return text.replace("-", MINUS)
+
+
 def number(x: float, digits: int = 3) -> str:
-    """``x`` to ``digits`` significant digits, with a real minus sign."""
-    return f"{x:.{digits}g}".replace("-", MINUS)
+    """``x`` to ``digits`` significant digits, with a real minus sign and no 'e+04'."""
+    if not math.isfinite(x):
+        return "—"
+    return _written(f"{x:.{digits}g}")
+
+
+def plain(x: float) -> str:
+    """``x`` as Python's shortest ``:g`` (6 digits), its exponent written ×10ⁿ (1e+06 -> 1×10⁶)."""
+    if not math.isfinite(x):
+        return "—"
+    return _written(f"{x:g}")
 
 
 def hz(x: float, digits: int = 3) -> str:
@@ -38,7 +62,7 @@ def db(x: float, digits: int = 1) -> str:
 
 def target_label(target_db: float) -> str:
     """'−120 dB' (the target as written in labels)."""
-    return f"{target_db:g} dB".replace("-", MINUS)
+    return f"{plain(target_db)} dB"
 
 
 # ----------------------------------------------------------------------------------------------
@@ -102,20 +126,20 @@ def fig6_rule_sentence(*, target_pm: float, head_q: float, f0_min_hz: float) -> 
     """What the paper's 10× rule (8 kHz for its Fig. 6 stack) is worth for one floor sinusoid
     (1 µm at 800 Hz), given the lowest head f0 that keeps the gap under ``target_pm``."""
     head = "With the head model H = r²/(1 − r² + jr/Q) (Pohl 1986)"
-    target = f"{target_pm:g} pm"
+    target = f"{plain(target_pm)} pm"
     if f0_min_hz == 0:
-        return (f"{head} and Q = {head_q:g}, the Fig. 6 stack alone keeps the gap under {target} for this "
+        return (f"{head} and Q = {plain(head_q)}, the Fig. 6 stack alone keeps the gap under {target} for this "
                 f"sinusoid whatever the head's resonance, even one at 800 Hz: for this target the 10× rule is "
                 f"not needed. A broadband floor (above) is harder.")
     if f0_min_hz == math.inf or not math.isfinite(f0_min_hz):
-        return (f"{head} and Q = {head_q:g}, no head resonance keeps the gap of the Fig. 6 stack under {target} "
+        return (f"{head} and Q = {plain(head_q)}, no head resonance keeps the gap of the Fig. 6 stack under {target} "
                 f"for this sinusoid: the 10× rule's 8 kHz is not enough, nor is any higher head.")
     ratio = 8000.0 / f0_min_hz
     if ratio >= 1:
         verdict = f"so for a single sinusoid the rule asks {number(ratio)}× more than needed"
     else:
         verdict = f"so for a single sinusoid the rule's 8 kHz is {number(1 / ratio)}× too low"
-    return (f"{head} and Q = {head_q:g}, the Fig. 6 stack keeps the gap under {target} with any head resonance "
+    return (f"{head} and Q = {plain(head_q)}, the Fig. 6 stack keeps the gap under {target} with any head resonance "
             f"above {hz(f0_min_hz)}, {verdict}. A broadband floor (above) is harder.")
 
 
@@ -128,13 +152,13 @@ def two_head_figures(*, rule_hz: float, target_db: float, floor_f0_hz: float, fl
             f"The key strip's “head resonance needed (10×)” is not defined: the stack does not reach "
             f"{target_label(target_db)}.")
     if floor_f0_hz == 0:
-        need = f"any head resonance keeps the gap under {target_pm:g} pm"
+        need = f"any head resonance keeps the gap under {plain(target_pm)} pm"
     elif not math.isfinite(floor_f0_hz):
-        need = f"no head resonance keeps the gap under {target_pm:g} pm"
+        need = f"no head resonance keeps the gap under {plain(target_pm)} pm"
     else:
-        need = f"the head must resonate above {hz(floor_f0_hz)} to keep the gap under {target_pm:g} pm"
+        need = f"the head must resonate above {hz(floor_f0_hz)} to keep the gap under {plain(target_pm)} pm"
     budget = (f"The budget's “lowest head f0” asks the same question of the whole floor spectrum: on {floor_label}, "
-              f"with Q = {head_q:g}, {need}.")
+              f"with Q = {plain(head_q)}, {need}.")
     return f"{rule} {budget}"
 
 

@@ -62,6 +62,11 @@ INFO_SVG = ('<svg width="11" height="11" viewBox="0 0 16 16" aria-hidden="true" 
             '<circle cx="8" cy="4.4" r="1" fill="currentColor"/></svg>')
 
 
+def plain(x: float) -> str:
+    """A design value as typed (81200, 0.026), ×10ⁿ for what ``:g`` would write with 'e'."""
+    return wording.plain(float(x))
+
+
 def fmt_hz(x: float) -> str:
     return wording.hz(x)
 
@@ -77,7 +82,7 @@ def key_values(keys, target_db: float) -> dict:
         "main-peak gain": wording.main_peak_gain(k.main_peak_db, k.main_peak_hz),
         f"isolation at {target_db:g} dB": wording.isolation(k.isolation_hz),
         "head resonance needed (10×)": wording.head_rule(k.head_resonance_hz),
-        "total mass": f"{k.total_mass_kg:.4g} kg",
+        "total mass": f"{wording.number(k.total_mass_kg, 4)} kg",
     }
 
 
@@ -159,7 +164,8 @@ class KeyNumbersView(View):
         self.drawn = values
         s = inp.stack
         design = f"n = {s.n}, " + (
-            f"M = {s.masses[0]:g} kg, K = {s.stiffnesses[0]:g} N/m, C = {s.dampings[0]:g} N·s/m, η = {s.loss_factors[0]:g}"
+            f"M = {plain(s.masses[0])} kg, K = {plain(s.stiffnesses[0])} N/m, C = {plain(s.dampings[0])} N·s/m, "
+            f"η = {plain(s.loss_factors[0])}"
             if s.is_uniform else "per-stage design"
         )
         off = off_plot_notes(keys, inp.target_db, inp.freq_range)

@@ -111,7 +111,7 @@ def test_lists_accept_commas_semicolons_and_blanks(state):
     assert state.view.submit(compare_n="8; 2,2")  # sorted, without repeats
     assert state.view.compare_n == [2, 8]
     assert not state.view.submit(compare_n="4, x")
-    assert "n values to compare #2 cannot be 'x'" in state.view.error
+    assert "n values to compare (value 2) cannot be 'x'" in state.view.error
 
 
 def test_per_stage_cells_are_validated(state):

@@ -156,3 +156,37 @@ def test_blank_separated_lists_are_accepted():
     s = SessionState()
     assert s.view.submit(compare_n="4 6 8") and s.view.compare_n == [4, 6, 8]
     assert s.view.submit(trend_dampings="1 10  100") and s.view.trend_dampings == [1.0, 10.0, 100.0]
+
+
+@pytest.mark.parametrize("x, digits, text", [(30000.0, 4, "30000"), (1.2e-5, 2, "1.2×10⁻⁵"), (2.94e5, 3, "294000"),
+                                             (1e7, 3, "1×10⁷"), (-0.5, 3, "−0.5"), (0.026, 3, "0.026"),
+                                             (math.inf, 3, "—"), (math.nan, 3, "—")])
+def test_numbers_never_read_like_python(x, digits, text):
+    assert wording.number(x, digits) == text
+
+
+@pytest.mark.parametrize("design", [
+    dict(n=1, mass=0.03, stiffness=8.1e4, damping=0.0, loss_factor=0.0),  # one stage, undamped: unbounded peak
+    dict(n=30, mass=1000.0, stiffness=1.0, damping=0.0, loss_factor=0.0),  # huge: 30 t on 1 N/m
+    dict(n=6, mass=1e-4, stiffness=1e6, damping=1e5, loss_factor=10.0),  # tiny plates, huge damping
+    dict(n=6, mass=0.03, stiffness=8.1e4, damping=0.0, loss_factor=0.3),  # C = 0, hysteretic only
+    dict(n=6, mass=0.03, stiffness=8.1e4, damping=5.0, loss_factor=0.0),
+])
+def test_the_key_strip_and_the_design_tab_read_well_for_odd_designs(design):
+    page = Page()
+    try:
+        assert page.state.design.submit(**design), page.state.design.error
+        page.state.view.submit(target_db=-400.0 if design["n"] == 1 else -120.0)  # a target a single stage misses
+        keys = page.views["keys"]
+        texts = [re.sub(r"<[^>]+>", " ", x) for x in (keys.numbers.object, page.views["sag"].note.object,
+                                                      page.views["sag"].table.object, page.views["sag"].warning.text,
+                                                      page.views["modes"].table.object)]
+        texts += [page.messages.info_text, page.messages.error_text, page.state.design.short_label()]
+        for text in texts:
+            text = re.sub(r"\s+", " ", text)
+            assert readable(text), text
+            assert not re.search(r"\de[+-]\d", text), text  # 1e+06 is Python's, not a person's
+        if design["damping"] == 0 and design["loss_factor"] == 0:
+            assert keys.drawn["main-peak gain"] == "unbounded (undamped)"
+    finally:
+        page.close()
