@@ -175,8 +175,8 @@ def extra_roots(page) -> list:
     page.status.element.styles = {"position": "fixed", "left": "0", "bottom": "0", "z-index": "40",
                                   "background": "#f6f8fa", "border-top": "1px solid #d0d7de",
                                   "font-size": "11px", "color": "#57606a", "padding": "8px"}
-    page.status.element.param.update(width=SIDEBAR_WIDTH - 16, sizing_mode="fixed", margin=0,
-                                     stylesheets=[*page.status.element.stylesheets, STATUS_PHONE_CSS])
+    page.status.element.update(width=SIDEBAR_WIDTH - 16, sizing_mode="fixed", margin=0,
+                               stylesheets=[*page.status.element.stylesheets, STATUS_PHONE_CSS])  # a Bokeh Div
     return [page.status.element, page.views["url"].panel()]
 
 

@@ -10,12 +10,15 @@ from __future__ import annotations
 import logging
 
 import panel as pn
+from bokeh.model import Model
+from bokeh.models import CustomJS
 
 from stm_vis_app import compat, layout, persistence, scheduler
 from stm_vis_app.session_state import SessionState
 from stm_vis_app.views import registry
 from stm_vis_app.views.export import ExportView
 from stm_vis_app.views.messages import MessagesView
+from stm_vis_app.views import status
 from stm_vis_app.views.status import StatusView
 
 log = logging.getLogger("stm_vis.app")
@@ -149,7 +152,8 @@ def serve_page():
             page = Page(doc=doc, query=query)
             page.root.servable(title="stm-vis")
             for extra in layout.extra_roots(page):
-                extra.servable(title="stm-vis")
+                _servable(extra, doc)
+        doc.js_on_event("document_ready", CustomJS(code=status.SKELETON_JS))
         pn.state.on_session_destroyed(page.close)
         pn.state.on_session_destroyed(memory.on_session_destroyed)  # give the closed session's memory back
         pn.state.onload(page.scheduler.start)
@@ -157,5 +161,16 @@ def serve_page():
         page = Page(query=query)
         page.root.servable(title="stm-vis")
         for extra in layout.extra_roots(page):
-            extra.servable(title="stm-vis")
+            _servable(extra, None)
     return page
+
+
+def _servable(obj, doc) -> None:
+    """A root of the page: a Panel object, or a plain Bokeh model (the status element)."""
+    if isinstance(obj, Model):
+        if doc is not None:
+            doc.add_root(obj)
+        else:
+            pn.pane.Bokeh(obj).servable(title="stm-vis")
+    else:
+        obj.servable(title="stm-vis")

@@ -16,7 +16,9 @@ How a change becomes a redraw (docs/ARCHITECTURE.md has the picture):
    previous message (the status element reports it after two animation frames: ``painted``),
    so a heavy message (the WebGL surface) never lands in front of a light one's paint; a page
    that cannot report (hidden, or a client without JavaScript) is waited for at most
-   :data:`PAINT_WAIT_S`.
+   :data:`PAINT_WAIT_S`. Only a message that a later stage will wait for asks the page to
+   report (``seq_asked``); the last message of a pass does not, so the page answers nothing
+   for it (each answer is a websocket message that the server parses against the document).
 
 Stale work: a stage not yet started always takes the newest snapshot, so an intermediate design
 is never computed; a computation already running finishes and is drawn (it shows the user a
@@ -240,7 +242,12 @@ class SessionScheduler:
         self.on_status = on_status or (lambda: None)
         self.on_error = on_error or (lambda view, exc: None)
         self.seq_sent = 0
+        #: the newest message whose paint the page was asked to report (0: none)
+        self.seq_asked = 0
         self.seq_painted = 0
+        #: inputs of each view for the current snapshot (a snapshot never changes: computed once)
+        self._inputs_memo: dict[str, Any] = {}
+        self._memo_revision = 0
         self.messages = 0
         self._painted = asyncio.Event() if doc is not None else None
         self._changed = asyncio.Event() if doc is not None else None
@@ -262,7 +269,17 @@ class SessionScheduler:
 
     def _inputs(self, slot: ViewSlot, snap: Snapshot):
         cls = type(slot.view)
-        return cls.inputs(Reads(snap, cls.reads))
+        if snap is not self.snapshot:
+            return cls.inputs(Reads(snap, cls.reads))
+        if self._memo_revision != snap.revision:
+            self._inputs_memo = {}
+            self._memo_revision = snap.revision
+        name = slot.view.name
+        try:
+            return self._inputs_memo[name]
+        except KeyError:
+            value = self._inputs_memo[name] = cls.inputs(Reads(snap, cls.reads))
+            return value
 
     def stale(self, slot: ViewSlot, snap: Snapshot | None = None) -> bool:
         snap = snap or self.snapshot
@@ -405,11 +422,11 @@ class SessionScheduler:
                 await self._run_stage(0, self.snapshot)
 
     async def _wait_painted(self) -> None:
-        if self.seq_painted >= self.seq_sent or self._painted is None or PAINT_WAIT_S <= 0:
+        if self.seq_painted >= self.seq_asked or self._painted is None or PAINT_WAIT_S <= 0:
             return
         self._painted.clear()
         deadline = time.monotonic() + PAINT_WAIT_S
-        while self.seq_painted < self.seq_sent and not self._closed:
+        while self.seq_painted < self.seq_asked and not self._closed:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 return
@@ -426,9 +443,15 @@ class SessionScheduler:
             if self._painted is not None:
                 self._painted.set()
 
+    def _later_stage_due(self, stage: int) -> bool:
+        """Will a stage after ``stage`` be sent for the newest snapshot (and wait for this paint)?"""
+        snap = self.snapshot
+        return any(type(s.view).stage > stage and self.due(s) and self.stale(s, snap) for s in self.slots.values())
+
     def _draw(self, slots, inputs, results, snap: Snapshot) -> None:
         """Draw one stage (in a locked tick when served) and advance the status: one message."""
         newest = self.snapshot
+        stage = type(slots[0].view).stage if slots else 0
         with self.held():
             for slot, inp, (result, seconds) in zip(slots, inputs, results):
                 slot.seconds = seconds
@@ -445,6 +468,8 @@ class SessionScheduler:
                 slot.drawn_revision = newest.revision if current else snap.revision
             self.seq_sent += 1
             self.messages += 1
+            if self.doc is not None and self._later_stage_due(stage):
+                self.seq_asked = self.seq_sent  # the next stage waits until the page painted this one
             self.on_status()
 
     def held(self):

@@ -46,6 +46,24 @@ TOKEN_RE = re.compile(r'"token"\s*:\s*"([^"]+)"')
 #: (app/README_TESTING.md).
 _Q = r'(?:"|&quot;|\\")'
 STATUS_RE = re.compile(rf"app-status-inner{_Q}?[^>]*?data-revision={_Q}(\d+){_Q}.*?data-busy={_Q}(true|false)")
+#: Today's status element is a Bokeh ``Div`` (css class ``app-status``) whose text is that span with
+#: every value as a data attribute; the page acknowledges a message that asks for it
+#: (``data-ack`` grows) by setting the Div's ``tags`` to ``[ack]`` (app/README_TESTING.md).
+STATUS_ATTR_RE = re.compile(r'data-([a-z0-9-]+)="([^"]*)"')
+_STATUS_FIXED = {"revision", "complete", "errors", "tab", "search-state", "search-runs", "seq", "ack", "busy"}
+
+
+def parse_status_text(text: str) -> dict[str, Any]:
+    """The values of a status span: ints where they are numbers, ``busy`` a bool, the views' own
+    revisions under ``views``."""
+    values: dict[str, Any] = {"views": {}}
+    for name, raw in STATUS_ATTR_RE.findall(text):
+        value: Any = raw == "true" if name == "busy" else (int(raw) if raw.lstrip("-").isdigit() else raw)
+        if name in _STATUS_FIXED:
+            values[name.replace("-", "_")] = value
+        else:
+            values["views"][name] = value
+    return values
 
 
 def iter_models(node: Any) -> Iterator[dict]:
@@ -112,6 +130,8 @@ class Session:
         #: the status component (today's dashboard): its model id, its data model's id and values
         self.status_model_id: str | None = None
         self.status_data_id: str | None = None
+        self.status_div_id: str | None = None
+        self._ack_asked = 0
         self.status_values: dict[str, Any] = {}
         #: (perf_counter time, complete revision) every time the status' complete revision changed
         self.complete_log: list[tuple[float, int]] = []
@@ -178,7 +198,10 @@ class Session:
         for model in self.models.values():
             attrs = model.get("attributes", {})
             text = attrs.get("text")
-            if isinstance(text, str) and "app-status" in text:
+            if "app-status" in (attrs.get("css_classes") or []) and isinstance(text, str) and "app-status-inner" in text:
+                self.status_model_id = self.status_div_id = model["id"]
+                self._note_status_div(text)
+            elif isinstance(text, str) and "app-status" in text:
                 self._note_status([{"kind": "ModelChanged", "new": text}])
             data = attrs.get("data")
             if "app-status" in (attrs.get("css_classes") or []) and isinstance(data, dict) and "id" in data:
@@ -235,7 +258,22 @@ class Session:
         if complete is not None and (not self.complete_log or self.complete_log[-1][1] != complete):
             self.complete_log.append((self.status_at, int(complete)))
 
+    def _note_status_div(self, text: str) -> None:
+        self.status_values = parse_status_text(text)
+        self._status_changed()
+        ack = self.status_values.get("ack", 0)
+        if self.ack_paints and isinstance(ack, int) and ack > self._ack_asked:
+            self._ack_asked = ack
+            self._schedule_ack(ack, tags=True)
+
     def _note_status(self, events: list[dict]) -> None:
+        if self.status_div_id is not None:
+            for event in events:
+                model = event.get("model")
+                if (isinstance(model, dict) and model.get("id") == self.status_div_id and event.get("attr") == "text"
+                        and event.get("kind") == "ModelChanged" and isinstance(event.get("new"), str)):
+                    self._note_status_div(event["new"])
+            return
         changed = False
         for event in events:
             model = event.get("model")
@@ -256,12 +294,16 @@ class Session:
                     self.status_at = time.perf_counter()
                     self.status_log.append((self.status_at, *self.status))
 
-    def _schedule_ack(self, seq) -> None:
+    def _schedule_ack(self, seq, tags: bool = False) -> None:
         """What the page does two animation frames after it applied a message (~33 ms at 60 Hz)."""
         async def ack():
             await asyncio.sleep(2 / 60)
             with contextlib.suppress(LoadError, asyncio.TimeoutError, OSError):
-                await self.send_event("data_event", self.status_model_id, {"painted": seq}, wait=False)
+                if tags:  # today's status Div
+                    await self._send("PATCH-DOC", {"events": [{"kind": "ModelChanged", "model": {"id": self.status_div_id},
+                                                               "attr": "tags", "new": [seq]}]})
+                else:  # the status component of the dashboard before it (a JSComponent's data_event)
+                    await self.send_event("data_event", self.status_model_id, {"painted": seq}, wait=False)
                 self.acks_sent += 1
 
         asyncio.get_running_loop().create_task(ack())

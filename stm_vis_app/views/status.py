@@ -1,84 +1,82 @@
 """The machine-readable update status, and the page's "I painted it" acknowledgement.
 
-Renders ``<span class="app-status-inner" data-revision=… data-complete=… data-<view>=… …
-data-busy=…>`` (app/README_TESTING.md), and two animation frames after it has applied a message
-(the frame that shows that message has been produced) it reports the message's sequence number
-back to the server (``send_msg``, Panel's documented JSComponent messaging), which is what the
-scheduler waits for before it sends a heavier message (stm_vis_app/scheduler.py).
+A plain Bokeh ``Div`` whose text is one element (app/README_TESTING.md)::
+
+    <span class="app-status-inner" data-revision=… data-complete=… data-<view>=… … data-seq=…
+          data-ack=… data-busy=…>up to date · revision R</span>
+
+One status update is one string property of one Bokeh model: no Panel component, so none of
+Panel's per-update bookkeeping (a ``JSComponent`` re-serialised its parameters through
+``ReactiveESM._update_model`` on every message, about 5 ms of server time each, measured by
+benchmarks/bench_cost.py).
+
+The acknowledgement is plain Bokeh too: a ``CustomJS`` on the text waits two animation frames
+after the page applied a message that asks for one (``data-ack`` = its sequence number; the frame
+that shows the message has then been produced) and writes that number into the Div's ``tags``,
+which BokehJS sends to the server like any property the page changes; ``on_change("tags")`` hands it to
+the scheduler, which waits for it before it sends a heavier message (stm_vis_app/scheduler.py).
+Only a message that a later stage waits for asks (``data-ack`` grows); the others are not
+acknowledged, so the page sends nothing back for them.
 """
 
 from __future__ import annotations
 
-import param
-import panel as pn
+import html
+
+from bokeh.models import CustomJS, Div
+
+#: Two frames after a message that asks for it (``data-ack`` larger than the last one answered),
+#: report its number back; a newer request that arrived meanwhile is answered in turn.
+ACK_JS = """
+const asked = (t) => { const m = /data-ack="(\\d+)"/.exec(t); return m ? Number(m[1]) : 0; };
+const st = cb_obj.__stm_ack || (cb_obj.__stm_ack = {pending: false, answered: 0});
+const arm = () => {
+  const seq = asked(cb_obj.text);
+  if (st.pending || seq <= st.answered) return;
+  st.pending = true;
+  requestAnimationFrame(() => requestAnimationFrame(() => {
+    st.pending = false; st.answered = seq; cb_obj.tags = [seq];
+    arm();
+  }));
+};
+arm();
+"""
+
+#: The loading skeleton of app/templates/index.html goes once the page is live.
+SKELETON_JS = """
+requestAnimationFrame(() => { const sk = document.getElementById('stm-skeleton'); if (sk) sk.remove(); });
+"""
+
+#: Fixed keys, in their attribute order (views come between ``complete`` and ``errors``).
+HEAD = ("revision", "complete")
+TAIL = ("errors", "tab", "search_state", "search_runs", "seq", "ack", "busy")
 
 
-class StatusElement(pn.custom.JSComponent):
-    revision = param.Integer(0)
-    complete = param.Integer(0)
-    views = param.Dict({})
-    errors = param.Integer(0)
-    tab = param.String("design")
-    search_state = param.String("idle")
-    search_runs = param.Integer(0)
-    busy = param.Boolean(False)
-    seq = param.Integer(0)
+def status_html(values: dict) -> str:
+    """The status element's markup (every value escaped)."""
+    def attr(name, value):
+        text = ("true" if value else "false") if isinstance(value, bool) else str(value)
+        return f' data-{name.replace("_", "-")}="{html.escape(text, quote=True)}"'
 
-    _esm = """
-    export function render({ model, el }) {
-      const span = document.createElement('span');
-      span.className = 'app-status-inner';
-      el.appendChild(span);
-      const show = () => {
-        for (const a of Array.from(span.attributes)) { if (a.name.startsWith('data-')) span.removeAttribute(a.name); }
-        span.setAttribute('data-revision', String(model.revision));
-        span.setAttribute('data-complete', String(model.complete));
-        for (const [k, v] of Object.entries(model.views || {})) span.setAttribute('data-' + k, String(v));
-        span.setAttribute('data-errors', String(model.errors));
-        span.setAttribute('data-tab', model.tab);
-        span.setAttribute('data-search-state', model.search_state);
-        span.setAttribute('data-search-runs', String(model.search_runs));
-        span.setAttribute('data-busy', model.busy ? 'true' : 'false');
-        span.textContent = (model.busy ? 'updating…' : 'up to date') + ' · revision ' + model.revision;
-      };
-      let pending = null;
-      const ack = () => {
-        const seq = model.seq;
-        if (pending !== null) return;
-        pending = requestAnimationFrame(() => requestAnimationFrame(() => {
-          pending = null; model.send_msg({painted: seq});
-          if (model.seq !== seq) ack();
-        }));
-      };
-      for (const p of ['revision', 'complete', 'views', 'errors', 'tab', 'search_state', 'search_runs', 'busy']) {
-        model.on(p, show);
-      }
-      model.on('seq', ack);
-      show();
-      // the page is live: the loading skeleton of app/templates/index.html goes
-      requestAnimationFrame(() => { const sk = document.getElementById('stm-skeleton'); if (sk) sk.remove(); });
-    }
-    """
-
-    def __init__(self, **params):
-        super().__init__(**params)
-        self.on_painted = None
-
-    def _handle_msg(self, data) -> None:
-        cb = self.on_painted
-        if cb is not None and isinstance(data, dict):
-            cb(data.get("painted"))
+    attrs = "".join(attr(k, values[k]) for k in HEAD)
+    attrs += "".join(attr(k, v) for k, v in values["views"].items())
+    attrs += "".join(attr(k, values[k]) for k in TAIL)
+    label = f"{'updating…' if values['busy'] else 'up to date'} · revision {values['revision']}"
+    return f'<span class="app-status-inner"{attrs}>{label}</span>'
 
 
 class StatusView:
-    """Keeps the status element equal to the scheduler's bookkeeping (sends only what changed)."""
+    """Keeps the status element equal to the scheduler's bookkeeping (sends only when it changed)."""
 
     def __init__(self, session):
         self.session = session
-        self.element = StatusElement(css_classes=["app-status"], sizing_mode="stretch_width", margin=(8, 8), height=18,
-                                     styles={"font-size": "11px", "color": "#57606a"})
-        self.element.on_painted = session.scheduler.painted
-        self.last: dict = {}
+        #: what the element shows now (tests and notebooks read it)
+        self.current: dict = self.values()
+        self.element = Div(text=status_html(self.current), css_classes=["app-status"], sizing_mode="stretch_width",
+                           margin=(8, 8), height=18, styles={"font-size": "11px", "color": "#57606a"})
+        self.element.js_on_change("text", CustomJS(code=ACK_JS))
+        self.element.on_change("tags", self._on_tags)
+        self._listening = True
 
     def values(self) -> dict:
         sch = self.session.scheduler
@@ -86,15 +84,22 @@ class StatusView:
         search = self.session.views.get("search")
         return dict(revision=sch.revision, complete=sch.complete, views=views, errors=self.session.state.error_count,
                     tab=sch.active_tab or "design", search_state=getattr(search, "run_state", "idle"),
-                    search_runs=getattr(search, "runs", 0), busy=sch.busy or getattr(search, "run_state", "") == "running",
-                    seq=sch.seq_sent)
+                    search_runs=getattr(search, "runs", 0), seq=sch.seq_sent, ack=sch.seq_asked,
+                    busy=sch.busy or getattr(search, "run_state", "") == "running")
 
     def render(self) -> None:
         values = self.values()
-        changed = {k: v for k, v in values.items() if self.last.get(k) != v}
-        if changed:
-            self.element.param.update(**changed)
-            self.last = values
+        if values != self.current:
+            self.current = values
+            self.element.text = status_html(values)
+
+    def _on_tags(self, _attr, _old, new) -> None:
+        """The page's acknowledgement: ``tags == [seq]`` (anything else a client sends is ignored)."""
+        if isinstance(new, list) and len(new) == 1:
+            self.session.scheduler.painted(new[0])
 
     def close(self) -> None:
-        self.element.on_painted = None
+        """Drop the acknowledgement callback (the Div would otherwise keep the session alive); twice is fine."""
+        if self._listening:
+            self._listening = False
+            self.element.remove_on_change("tags", self._on_tags)

@@ -51,19 +51,24 @@ def test_commit_at_once_skips_panels_50_ms_debounce(widget):
     assert doc.scheduled == [("after", 0)]  # a document timeout callback (run with the document lock), due at once
 
 
-def test_jscomponent_messages_reach_handle_msg():
-    # The status element's "painted" report uses JSComponent's documented messaging:
-    # model.send_msg(...) in the page, _handle_msg(...) on the server (a DataEvent).
-    from panel.models.esm import DataEvent
+def test_the_pages_paint_report_reaches_the_scheduler():
+    # The status element is a plain Bokeh Div; the page reports a painted message by setting its
+    # ``tags`` to [seq] (public Bokeh: a property changed in the page is sent to the server and
+    # runs the model's on_change callbacks). Anything else in ``tags`` is ignored.
+    from bokeh.document import Document
 
-    from stm_vis_app.views.status import StatusElement
+    from stm_vis_app.page import Page
 
-    got = []
-    el = StatusElement()
-    el.on_painted = got.append
-    model = el.get_root()
-    el._process_event(DataEvent(model=model, data={"painted": 7}))
-    assert got == [7]
+    page = Page()
+    doc = Document()
+    doc.add_root(page.status.element)
+    page.scheduler.seq_sent = 7
+    doc.apply_json_patch({"events": [{"kind": "ModelChanged", "model": {"id": page.status.element.id},
+                                      "attr": "tags", "new": [7]}]})
+    assert page.scheduler.seq_painted == 7
+    page.status.element.tags = ["x" * 10, 99]  # not one number: ignored
+    assert page.scheduler.seq_painted == 7
+    page.close()
 
 
 def test_value_throttled_is_still_not_needed():

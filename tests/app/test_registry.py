@@ -62,7 +62,7 @@ def test_a_registered_tab_view_and_inputs_join_the_page(toy):
         assert page.views["toy"].pane.object == "6"
         page.state.toy.submit(gain=2.5)
         assert page.views["toy"].pane.object == "15"
-        assert page.status.element.views["toy"] == page.scheduler.revision
+        assert page.status.current["views"]["toy"] == page.scheduler.revision
         assert "toy_gain=2.5" in persistence.query_of(page.state)  # carried by links ...
         assert '"gain": 2.5' in persistence.to_json(page.state)  # ... and design files
         assert not page.state.toy.submit(gain=11)

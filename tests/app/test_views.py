@@ -274,10 +274,13 @@ def test_no_traceback_reaches_the_page(monkeypatch):
 def test_status_reports_every_view_current(page):
     page.state.design.submit(n=4)
     sch = page.scheduler
-    el = page.status.element
-    assert el.revision == sch.revision == 1 and el.complete == 1 and not el.busy
-    assert set(el.views) >= {"bode", "surface", "peaks", "keys", "map", "markers", "controls", "url"}
-    assert all(v == 1 for v in el.views.values())
+    el = page.status.current
+    assert el["revision"] == sch.revision == 1 and el["complete"] == 1 and not el["busy"]
+    assert set(el["views"]) >= {"bode", "surface", "peaks", "keys", "map", "markers", "controls", "url"}
+    assert all(v == 1 for v in el["views"].values())
+    text = page.status.element.text  # what the page shows (app/README_TESTING.md)
+    assert text.startswith('<span class="app-status-inner" data-revision="1" data-complete="1" ')
+    assert 'data-bode="1"' in text and text.endswith('data-busy="false">up to date · revision 1</span>')
 
 
 def _doc_with(*viewables):
