@@ -334,8 +334,10 @@ class SessionScheduler:
             self.doc.add_next_tick_callback(self._run)
 
     def start(self) -> None:
-        """The page is up: bring the rest of the due views up to date."""
+        """The page is up (Panel's onload: the browser rendered the first document, and with it
+        the first page's stage 0): bring the rest of the due views up to date."""
         self.started = True
+        self.painted(self.seq_sent)  # the status Div reports changes only, never its first render
         self.kick()
 
     # -- running without a server (tests, notebooks): everything at once, in stage order ----------------

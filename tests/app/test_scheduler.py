@@ -259,6 +259,37 @@ def test_a_heavier_message_waits_for_the_paint_of_the_previous_one(monkeypatch):
     assert ("surface", 6) in log
 
 
+def test_only_a_message_that_a_later_stage_waits_for_asks_for_a_paint_report(monkeypatch):
+    # Each report is a websocket message the server parses against the whole document: the page
+    # is asked (seq_asked) only for a message that is followed by a later stage of the same pass.
+    monkeypatch.setattr(sch, "PAINT_WAIT_S", 5.0)
+
+    async def scenario():
+        log = []
+        keys = make_view("keys", 1, log=log, reads=("design.mass",))
+        type(keys).inputs = staticmethod(lambda r: r.design.mass)
+        views = [make_view("bode", 0, log=log), keys, make_view("surface", 2, log=log)]
+        state, s = served(*views)
+        asked = []
+        s.on_status = lambda: asked.append((s.seq_sent, s.seq_asked))
+        s.start()
+        for n in range(3):  # answer every request at once, as a page does two frames later
+            await settle_until(lambda: s.seq_painted < s.seq_asked or not (s._running or s.busy), "stuck")
+            s.painted(s.seq_asked)
+        await settle(s)
+        first_pass = list(asked)
+        asked.clear()
+        state.design.submit(mass=2.0)  # only the stage-1 view reads the mass: one message, nothing after it
+        await settle(s)
+        return first_pass, asked, s
+
+    first_pass, mass_only, s = run(scenario())
+    sent = [(seq, ask) for seq, ask in first_pass if seq]
+    assert sent[:3] == [(1, 1), (2, 2), (3, 2)]  # bode and keys ask (a later stage follows), the surface does not
+    assert s.seq_sent == 4 and {ask for _, ask in mass_only} == {2}  # the lone stage-1 message asks nothing
+    assert s.seq_painted == 2
+
+
 def test_a_page_that_never_reports_is_waited_for_at_most_the_limit(monkeypatch):
     monkeypatch.setattr(sch, "PAINT_WAIT_S", 0.05)
 
