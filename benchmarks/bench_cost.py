@@ -6,7 +6,9 @@ against the dashboard before the update-pipeline rebuild, measured side by side 
 
 The baseline is the dashboard of commit ``c3bb6a8`` (its ``app/`` and ``vis_core/``, extracted
 with ``git archive`` into a temporary directory and served from there as it was: its own
-``sys.path`` insert imports them). It needs plotly, which today's dashboard no longer uses:
+``sys.path`` insert imports them). ``--baseline`` takes any commit: one whose dashboard is the
+installed package ``stm_vis_app`` (e.g. ``--baseline main`` on a branch) is extracted with that
+package and served with the temporary directory first on ``PYTHONPATH``, so it runs its own code. It needs plotly, which today's dashboard no longer uses:
 ``pip install -e ".[bench]"``.
 
 Both apps are served by a plain ``panel serve`` on free 127.0.0.1 ports. For each slider, one
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import os
 import statistics
@@ -50,11 +53,18 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def _has_package(commit: str) -> bool:
+    return subprocess.run(["git", "-C", str(REPO), "cat-file", "-e", f"{commit}:stm_vis_app/__init__.py"],
+                          capture_output=True).returncode == 0
+
+
 def extract_baseline(commit: str, into: Path) -> Path:
-    """``app/`` and ``vis_core/`` of ``commit`` under ``into`` (the baseline's own layout)."""
+    """``app/`` and ``vis_core/`` of ``commit`` under ``into`` (the baseline's own layout), and its
+    ``stm_vis_app`` package where it has one."""
     archive = into / "baseline.tar"
+    paths = ["app", "vis_core"] + (["stm_vis_app"] if _has_package(commit) else [])
     with open(archive, "wb") as fh:
-        subprocess.run(["git", "-C", str(REPO), "archive", commit, "app", "vis_core"], stdout=fh, check=True)
+        subprocess.run(["git", "-C", str(REPO), "archive", commit, *paths], stdout=fh, check=True)
     with tarfile.open(archive) as tar:
         tar.extractall(into, filter="data")
     return into / "app"
@@ -91,6 +101,14 @@ async def measure(url: str, pid: int, css: str, changes: int, timeout: float = 6
         await session.close()
 
 
+@contextlib.contextmanager
+def _stopped_at_end(server: PanelServer):
+    try:
+        yield server
+    finally:
+        server.stop()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--changes", type=int, default=15, help="measured changes per slider and app")
@@ -105,8 +123,17 @@ def main(argv=None) -> int:
         return 2
     with tempfile.TemporaryDirectory(prefix="stm-vis-baseline-") as tmp:
         old_app = extract_baseline(args.baseline, Path(tmp))
-        with PanelServer(app_dir=old_app, log_path=Path(tmp) / "old.log") as old, \
-                PanelServer(app_dir=REPO / "app", log_path=Path(tmp) / "new.log") as new:
+        saved = os.environ.get("PYTHONPATH")
+        if (Path(tmp) / "stm_vis_app").is_dir():  # the baseline's own package, not the installed one
+            os.environ["PYTHONPATH"] = tmp
+        try:
+            old = PanelServer(app_dir=old_app, log_path=Path(tmp) / "old.log").start()
+        finally:
+            if saved is None:
+                os.environ.pop("PYTHONPATH", None)
+            else:
+                os.environ["PYTHONPATH"] = saved
+        with _stopped_at_end(old), PanelServer(app_dir=REPO / "app", log_path=Path(tmp) / "new.log") as new:
             rows = {}
             for css in args.sliders:
                 rows[css] = {}
