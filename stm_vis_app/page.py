@@ -120,6 +120,22 @@ class Page:
         report(part, exc, f"drawing the {view.name} view")
 
     # -- lifetime ------------------------------------------------------------------------------------
+    def connection_lost(self, event) -> None:
+        """The page's websocket closed (Bokeh's public ``connection_lost`` document event, sent by
+        the server as the socket closes): stop the work that nobody can see now, at once. Bokeh
+        keeps the session until --unused-session-lifetime later (so that a page that reconnects
+        finds its design), and :meth:`close` runs only then; a search must not hold a search slot
+        of the worker (and a child process) for that long. Never raises: Bokeh calls this inside
+        its connection cleanup."""
+        for view in list(self.views.values()):
+            stop = getattr(view, "stop_work", None)
+            if stop is None:
+                continue
+            try:
+                stop()
+            except Exception:  # noqa: BLE001 - Bokeh's cleanup of the connection must go on
+                log.exception("stopping %s's work failed", view.name)
+
     def close(self, *_) -> None:
         """The session ended: cancel its work and drop every callback (nothing keeps it alive)."""
         self.scheduler.close()
@@ -154,6 +170,7 @@ def serve_page():
             for extra in layout.extra_roots(page):
                 _servable(extra, doc)
         doc.js_on_event("document_ready", CustomJS(code=status.SKELETON_JS))
+        doc.on_event("connection_lost", page.connection_lost)  # searches stop when the tab goes
         pn.state.on_session_destroyed(page.close)
         pn.state.on_session_destroyed(memory.on_session_destroyed)  # give the closed session's memory back
         pn.state.onload(page.scheduler.start)

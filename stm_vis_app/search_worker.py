@@ -13,11 +13,17 @@ Messages on the pipe: ("progress", done, total), then ("result", DesignSearchRes
 from __future__ import annotations
 
 import multiprocessing
+import os
 import time
 
 import vis_core as vc
 
 _CTX = None
+
+#: Niceness the search process adds to its own: a search shares the worker's cores with the
+#: event loop that serves every session, and the loop must win (its liveness and every other
+#: user's updates); a search only finishes a little later.
+SEARCH_NICENESS = 10
 
 
 def context():
@@ -32,6 +38,10 @@ def context():
 
 def run(conn, rubber, requirement, limits) -> None:
     """Child process: search, sending at most ~10 progress messages a second."""
+    try:
+        os.nice(SEARCH_NICENESS)
+    except OSError:  # not permitted here: the search still runs, at the worker's priority
+        pass
     last = [0.0]
 
     def progress(done, total):

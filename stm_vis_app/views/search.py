@@ -302,7 +302,7 @@ class SearchView(View):
         self._build_figure()
         self.result: vc.DesignSearchResult | None = None
         self.requirement = None  # of the search started last (the plot's x depends on it)
-        self.run_state = "idle"  # idle | running | done | failed
+        self.run_state = "idle"  # idle | running | done | failed | stopped
         self.runs = 0
         self.seconds = 0.0
         self._cancel: threading.Event | None = None
@@ -423,7 +423,8 @@ class SearchView(View):
         doc = self.session.doc
         pool = self.session.scheduler.pool
         self.requirement = job[1]
-        if doc is not None and pool is not None and not pool.try_start_search(self):
+        cancel = threading.Event()  # this run's own: also its search-slot token
+        if doc is not None and pool is not None and not pool.try_start_search(cancel):
             s.refuse("The server is busy with other users' searches; try again in a moment.")
             return False
         self.run_state = "running"
@@ -441,8 +442,8 @@ class SearchView(View):
                 return False
             self._finished(result)
             return True
-        self._cancel = threading.Event()
-        EXECUTOR.submit(self._search_thread, job, doc, self._cancel, pool)
+        self._cancel = cancel
+        EXECUTOR.submit(self._search_thread, job, doc, cancel, pool)
         return True
 
     def _search(self, job, progress, cancel: threading.Event | None = None):
@@ -484,7 +485,7 @@ class SearchView(View):
                 self.session.scheduler.call_soon(partial(self._failed, exc))
             return
         finally:
-            pool.end_search(self)  # directly: a closed session's document runs no more callbacks
+            pool.end_search(cancel)  # directly: a closed session's document runs no more callbacks
         if not cancel.is_set():
             self.session.scheduler.call_soon(partial(self._finished, result))
 
@@ -645,7 +646,25 @@ class SearchView(View):
         right = pn.Column(self.summary, self.load_best, self.plot_pane, sizing_mode="stretch_width")
         return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["tab-search"])
 
+    def stop_work(self) -> None:
+        """The page lost its connection (Page.connection_lost): cancel a running search now, so
+        that its search slot and child process serve the other users; a page that reconnects
+        finds it stopped, ready to run again."""
+        if self._cancel is None or self.run_state != "running":
+            return
+        self._cancel.set()
+        self.session.scheduler.call_soon(self._stopped)
 
+    def _stopped(self) -> None:
+        if self._closed or self.run_state != "running":
+            return
+        self.run_state = "stopped"
+        self.run_button.disabled = False
+        self.progress.visible = False
+        self.message.show("The search stopped when this page lost its connection to the server; "
+                          "press Run search to run it again.")
+        self._render_summary()
+        self.session.status.render()
 
     def close(self) -> None:
         self._closed = True

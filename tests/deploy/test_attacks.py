@@ -5,8 +5,10 @@
    froze for 24 s and 40 MB of error text went back to the sender. Now the value is refused by
    its length before it is read (stm_vis_app/coerce.py).
 2. Searches outliving their sessions. Before, three sessions that started the largest design
-   search (186 000 designs) and left pushed another user's default search from 0.5 s to 20 s.
-   Now a session's search is cancelled when the session ends, and its slot is given back.
+   search (186 000 designs) and left pushed another user's default search from 0.5 s to 20 s;
+   later, the searches were cancelled only when Bokeh discarded the closed tab's session, a
+   minute after it closed, so two tabs could hold both search slots for that long. Now a
+   search is cancelled as its page's websocket closes, and its slot is given back at once.
 
 The machine is shared and loaded, so every timing bound is relative to a baseline taken in the
 same run, on the same server, just before the attack.
@@ -20,8 +22,10 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import html
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -30,21 +34,22 @@ from pathlib import Path
 import pytest
 
 from stm_vis_app.coerce import MAX_TEXT_CHARS
-from stm_vis_testkit.bokeh_client import Session
+from stm_vis_testkit.bokeh_client import Session, slider_values
 from stm_vis_testkit.env import require_dashboard
 from stm_vis_testkit.flood import percentile
 from stm_vis_testkit.server import start_server
 
 HUGE_CHARS = 5_000_000
 MAX_SEARCHES = 2
+#: serve.sh's own session lifetimes (check every 10 s, discard 60 s after the websocket went):
+#: a closed tab's session lives ~60-70 s, so what the search test shows is the cancellation at
+#: the websocket's close, not Bokeh's discard of the session.
 ENV = {
     "STM_VIS_MAX_UPLOAD_BYTES": str(8 * 2**20),
     "STM_VIS_MAX_SEARCHES": str(MAX_SEARCHES),
-    # a closed session is discarded within ~2 s (check every 1 s, unused for 1 s)
-    "STM_VIS_CHECK_UNUSED_SESSIONS_MS": "1000",
-    "STM_VIS_UNUSED_SESSION_LIFETIME_MS": "1000",
     "STM_VIS_LOG_LEVEL": "info",
 }
+SESSION_LIFETIME_S = 60  # deploy/serve.sh's STM_VIS_UNUSED_SESSION_LIFETIME_MS default
 
 
 def run(coro, timeout: float = 180):
@@ -213,11 +218,39 @@ def busy_refusal(events) -> bool:
     return any(isinstance(e.get("new"), str) and "busy" in e["new"] and "try again" in e["new"] for e in events)
 
 
+def summary_text(session: Session) -> str:
+    """The search tab's summary as the session last saw it."""
+    model = session.find("HTML", css_class="search-summary")
+    text = model["attributes"].get("text", "")
+    for _, events in session.patches:
+        for e in events:
+            if (e.get("model") or {}).get("id") == model["id"] and e.get("attr") == "text":
+                text = e["new"]
+    return html.unescape(text)  # Panel's HTML pane sends its markup escaped
+
+
+async def slider_probe(session: Session, period: float, stop: asyncio.Event, out: list[float]) -> None:
+    """Move the K slider between two values every ``period`` s; each latency to the first result."""
+    slider = session.find("Slider", css_class="ctl-k")
+    a, b = slider_values(slider)
+    tick = 0
+    while not stop.is_set():
+        value = (a, b)[tick % 2]
+        out.append(await session.change(slider["id"], {"value": value, "value_throttled": value},
+                                        timeout=60, complete=False))
+        tick += 1
+        await asyncio.sleep(period)
+
+
 @pytest.mark.slow
-def test_a_search_is_cancelled_when_its_session_ends(worker):
+def test_a_search_is_cancelled_when_its_tab_closes(worker):
+    """Two tabs start the largest search and close. Their searches stop as the websockets close
+    (Bokeh's ``connection_lost``), not when Bokeh discards the sessions a minute later; during
+    the attack the worker stays live and another user's updates stay quick."""
     async def scenario():
         search_tab = f"{worker.page_url}?tab=search"  # a link that opens the search tab
         victim = await Session(search_tab).open()
+        other = await Session(worker.page_url).open()  # another user, on the design tab
         await asyncio.sleep(2)
         await default_search_s(victim)  # warm: imports, the first figure
         idle = [await default_search_s(victim) for _ in range(3)]
@@ -232,25 +265,67 @@ def test_a_search_is_cancelled_when_its_session_ends(worker):
         # ... and hold every search slot: the victim is told the server is busy.
         button = victim.find("Button", css_class="btn-run-search")
         await victim.click(button["id"], timeout=30, until=busy_refusal)
+        # While both run: the worker's liveness, and another user's slider updates.
+        monitor = await liveness_monitor(worker.base_url, 8.0)
+        stop, updates = asyncio.Event(), []
+        probe = asyncio.get_running_loop().create_task(slider_probe(other, 0.25, stop, updates))
+        await asyncio.sleep(8.0)
+        stop.set()
+        await asyncio.wait_for(probe, 60)
+        probes = [lat for _, lat in await monitor_samples(monitor)]
+        still_running = len(search_processes(worker.pid))
+        # The tabs close.
         closed_at = time.monotonic()
         for attacker in attackers:
             await attacker.close()
         while search_processes(worker.pid):
-            assert time.monotonic() - closed_at < 30, "the closed sessions' searches still run"
-            await asyncio.sleep(0.2)
+            assert time.monotonic() - closed_at < 30, "the closed tabs' searches still run"
+            await asyncio.sleep(0.05)
         gone_s = time.monotonic() - closed_at
-        after = [await default_search_s(victim) for _ in range(3)]
-        await victim.close()
-        return idle, after, gone_s
+        # The slots are free: the victim's search runs at once (no "busy").
+        start = len(victim.patches)
+        after = [await default_search_s(victim)]
+        free_s = time.monotonic() - closed_at
+        refused = any(busy_refusal(events) for _, events in victim.patches[start:])
+        after += [await default_search_s(victim) for _ in range(2)]
+        # A page that reconnects to its session (same token, as BokehJS does) finds its search
+        # stopped and may run it again.
+        again = Session(search_tab)
+        await again.connect(again.ws_url, attackers[0].token)
+        reconnected = summary_text(again)
+        run_button = again.find("Button", css_class="btn-run-search")["attributes"].get("disabled", False)
+        await again.close()
+        for s in (victim, other):
+            await s.close()
+        return dict(idle=idle, after=after, gone_s=gone_s, free_s=free_s, refused=refused,
+                    probes=probes, updates=updates, still_running=still_running,
+                    reconnected=reconnected, run_disabled=run_button)
 
-    idle, after, gone_s = run(scenario(), 300)
-    summary = {"idle_s": [round(x, 3) for x in idle], "after_s": [round(x, 3) for x in after],
-               "children_gone_s": round(gone_s, 2)}
-    print(summary)
-    # The closed sessions are discarded within ~2 s (check 1 s + lifetime 1 s); their search
-    # processes are terminated at once then. 30 s above: a loaded machine's slack, far below the
-    # minutes an uncancelled 186 000-design search runs.
+    r = run(scenario(), 300)
+    summary = {"idle_s": [round(x, 3) for x in r["idle"]], "after_s": [round(x, 3) for x in r["after"]],
+               "children_gone_s": round(r["gone_s"], 2), "slot_free_s": round(r["free_s"], 2),
+               "liveness_p95_ms": round(percentile(r["probes"], 95) * 1e3, 1),
+               "liveness_max_ms": round(max(r["probes"]) * 1e3, 1),
+               "other_update_max_s": round(max(r["updates"]), 3), "other_updates": len(r["updates"]),
+               "load": os.getloadavg()}
+    print("search attack:", summary)
+    # The attack held both slots for the whole 8 s measured (else the goals below are vacuous).
+    assert r["still_running"] == MAX_SEARCHES, summary
+    # The goals during the attack: /liveness p95 <= 250 ms, the other user's updates <= 1 s.
+    assert len(r["probes"]) >= 100 and not any(math.isinf(p) for p in r["probes"]), summary
+    assert percentile(r["probes"], 95) <= 0.25, summary
+    assert len(r["updates"]) >= 5 and max(r["updates"]) <= 1.0, summary
+    # The search processes end within 5 s of the tabs closing: the websocket's close reaches the
+    # app at once and the search loop looks at its cancel flag every 0.2 s; 5 s leaves room for a
+    # loaded machine. Before, they ran until Bokeh discarded the session: 60-70 s here
+    # (SESSION_LIFETIME_S plus one 10 s check), which is far outside this bound.
+    assert r["gone_s"] < 5.0 < SESSION_LIFETIME_S, summary
+    # The freed slots are usable at once: the victim's next search is not refused and finishes
+    # (the default search takes ~0.2-0.5 s) within 10 s of the close.
+    assert not r["refused"] and r["free_s"] < 10.0, summary
     # The victim's search after the attack, as fast as its idle search: the median within 2x the
     # idle median plus 0.5 s (machine noise; before, 0.5 s became 20 s).
-    assert statistics.median(after) <= 2 * statistics.median(idle) + 0.5, summary
+    assert statistics.median(r["after"]) <= 2 * statistics.median(r["idle"]) + 0.5, summary
+    # The reconnected page shows the search stopped, with its button usable again.
+    assert "data-state='stopped'" in r["reconnected"] and not r["run_disabled"], summary
     assert worker.alive()
