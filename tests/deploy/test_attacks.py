@@ -151,7 +151,7 @@ def test_a_5mb_string_in_a_text_input_is_refused_without_freezing_the_worker(wor
         samples = await monitor_samples(monitor)
         baseline = [lat for t, lat in samples if t < attack_at]
         probes = [lat for t, lat in samples if t >= attack_at]
-        await asyncio.sleep(1)  # the refusal's patch (message, the box's last good value)
+        await asyncio.sleep(1)  # the refusal's patch (the message, the box marked refused)
         reply_bytes = attacker.bytes_received - received
         sent = texts(attacker, since)
         status = dict(attacker.status_values)
@@ -181,10 +181,11 @@ def test_a_5mb_string_in_a_text_input_is_refused_without_freezing_the_worker(wor
     message = messages[-1]
     assert label in message and f"at most {MAX_TEXT_CHARS} characters" in message, message
     assert f"{HUGE_CHARS}" in message and "&lt;&lt;&lt;" not in message, message  # its length, not the text
-    # The design is unchanged and the box shows the last good value again.
+    # The design is unchanged. The refused box keeps what was typed (marked refused, so that a
+    # person can correct it: stm_vis_app/coerce.py), and the server never echoes the value back.
     assert status.get("revision") == revision, (status, revision)
     assert status.get("errors") == errors + 1, (status, errors)
-    assert sent[-1] == before_value or before_value in sent, sent[-5:]
+    assert all("<" * 1000 not in s for s in sent), [s[:200] for s in sent[-5:]]
     assert worker.alive()
     # The log got nothing of the value: no line holds even 10 kB of "<".
     assert "<" * 10_000 not in worker.log()
