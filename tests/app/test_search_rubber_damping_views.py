@@ -404,7 +404,7 @@ def test_damping_slopes_of_the_default_design(page):
 def test_tabs_are_registered_in_order():
     assert [t.title for t in tabs()] == ["Stack design", "Floor to tip: noise budget", "Design search",
                                           "Rubber from measurements", "Hysteretic vs viscous",
-                                          "Whole instrument: chain and feedback"]
+                                          "Whole instrument: chain and feedback", "Measured transmissibility"]
 
 
 def test_a_hidden_tab_is_not_computed_until_it_is_opened(page):

@@ -1,0 +1,88 @@
+"""Measured transmissibility in, the fitted model, and the robustness of the design it gives.
+
+One measured |X/Y0| of a stage, from a CSV (frequency, magnitude in dB or linear, optional phase
+and coherence) or a universal file dataset 58 (``vis_core.read_transmissibility``: strict, with
+line and column in every refusal), is fitted by ``vis_core.fit_transmissibility`` (weighted least
+squares on log magnitude, coherence as the weight; viscous against hysteretic damping by AIC).
+``vis_core.monte_carlo`` then draws each element's K and C (or η) around the fitted stack (the
+design when nothing is measured) and gives the distribution of the isolation frequency and the
+probability of meeting 120 dB at and above 800 Hz.
+
+The settings are fields (links and design files carry them); a link cannot carry the file.
+A refused file leaves the previous measurement untouched.
+"""
+
+from __future__ import annotations
+
+import param
+
+import vis_core as vc
+from stm_vis_app import coerce, limits
+from stm_vis_app.floor_inputs import inert
+from stm_vis_app.parts import Field, Part
+
+DAMPING_CHOICES = ("auto", "viscous", "hysteretic")
+ELEMENT_CHOICES = ("shared", "each")
+DISTRIBUTIONS = ("normal", "uniform")
+FILE_FORMATS = ("csv", "uff")
+#: Most draws of the page's Monte Carlo (1 000 take ~0.5 s here; vis_core allows more).
+MAX_PAGE_DRAWS = 5000
+
+
+class MeasuredInputs(Part):
+    """The measured-transmissibility tab's inputs (units: %, stage numbers 1..n, -1 = top)."""
+
+    KEY = "measured"
+    FIELDS = {
+        "fit_damping": Field("damping model of the fit", url="m_damp"),
+        "fit_elements": Field("fitted constants", url="m_el"),
+        "stage": Field("stage measured", url="m_stage"),
+        "stiffness_pct": Field("K spread", "%", url="mc_k"),
+        "damping_pct": Field("C/η spread", "%", url="mc_c"),
+        "distribution": Field("spread distribution", url="mc_dist"),
+        "draws": Field("Monte Carlo draws", url="mc_n"),
+    }
+
+    fit_damping = param.Selector(default="auto", objects=list(DAMPING_CHOICES))
+    fit_elements = param.Selector(default="shared", objects=list(ELEMENT_CHOICES),
+                                  doc="One K and C/η for every element, or one per element.")
+    stage = param.Integer(-1, bounds=(-1, limits.MAX_STAGES), doc="Stage measured, 1..n; -1 = the top.")
+    stiffness_pct = param.Number(10.0, bounds=(0.0, 33.0), doc="Spread of K [%] (σ or half-width).")
+    damping_pct = param.Number(20.0, bounds=(0.0, 33.0), doc="Spread of C/η [%] (σ or half-width).")
+    distribution = param.Selector(default="normal", objects=list(DISTRIBUTIONS))
+    draws = param.Integer(1000, bounds=(10, MAX_PAGE_DRAWS))
+
+    file_name = param.String("")
+    file_bytes = param.Bytes(None, allow_None=True)
+    #: the measurement read from the file (derived; never set by a user)
+    measurement = param.Parameter(None)
+
+    def check(self, clean: dict) -> None:
+        if "stage" in clean and clean["stage"] == 0:
+            raise coerce.InputError("stage measured", 0, "a stage from 1 to n, or -1 for the top")
+
+    def spread(self) -> vc.ParameterSpread:
+        return vc.ParameterSpread(self.stiffness_pct, self.damping_pct, self.distribution)
+
+    def load_file(self, data, filename, file_format: str) -> bool:
+        """A transmissibility file (``file_format`` "csv" or "uff"); False (and a message) if refused."""
+        name = inert(filename or "uploaded file")
+        if data is None:
+            return False
+        if not isinstance(data, (bytes, bytearray)):
+            self.refuse(f"File {name!r} was refused: expected the file's bytes.")
+            return False
+        if len(data) > limits.MAX_UPLOAD_BYTES:
+            self.refuse(f"File {name!r} ({len(data)} bytes) was refused: expected at most "
+                        f"{limits.MAX_UPLOAD_BYTES} bytes (STM_VIS_MAX_UPLOAD_BYTES).")
+            return False
+        kind = "CSV" if file_format == "csv" else "universal file (dataset 58)"
+        try:
+            m = vc.read_transmissibility(bytes(data), file_format=file_format, max_bytes=limits.MAX_UPLOAD_BYTES,
+                                         source=f"file {name}")
+        except (vc.DataFileError, vc.StackValueError) as exc:
+            self.refuse(f"File {name!r} was refused as a transmissibility {kind}: "
+                        f"{coerce.clip_text(str(exc), 300).rstrip('.')}. The previous measurement is kept.")
+            return False
+        self.apply({"measurement": m, "file_name": name, "file_bytes": bytes(data)})
+        return True

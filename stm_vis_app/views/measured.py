@@ -1,0 +1,250 @@
+"""Measured transmissibility: the file over the model, the fit with its table, the robustness histogram.
+
+* Upload a CSV or a universal file (dataset 58) of one stage's |X/Y0|
+  (:class:`stm_vis_app.measured_inputs.MeasuredInputs` reads it).
+* The Bode plot shows the design's curve for that stage, the measured points and the fitted
+  model (``vis_core.fit_transmissibility``); the table gives every fitted constant ± its standard
+  error and 95 % interval, the damping model chosen and by what margin (AIC), and the residual.
+* The histogram is the isolation frequency over ``vis_core.monte_carlo``'s draws of K and C/η
+  around the fitted stack (the design when nothing is measured), with the probability of meeting
+  120 dB at and above 800 Hz and its standard error.
+"""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+import panel as pn
+from bokeh.models import ColumnDataSource, Span
+from bokeh.plotting import figure
+
+import vis_core as vc
+from stm_vis_app.bindings import close_all, field_binding
+from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
+from stm_vis_app.safety import safe
+from stm_vis_app.views.budget import CSS, label
+from stm_vis_app.views.messages import MessagePane
+from stm_vis_app.views.registry import Tab, View, register_tab, register_view
+
+#: Frequencies of the model curves when nothing is measured [Hz].
+MODEL_FREQ_HZ = np.logspace(0, 4, 400)
+HIST_BINS = 40
+
+
+def compute_measured(inputs) -> dict:
+    """The fit and the Monte Carlo of one set of inputs (pure; runs in the worker pool)."""
+    m, damping, elements, stage, stack, (k_pct, c_pct, dist), draws = inputs
+    out: dict = {"error": "", "fit": None, "measurement": m}
+    index = -1 if stage == -1 else stage - 1
+    if index >= stack.n:
+        out["error"] = (f"stage measured = {stage} was refused: expected a stage from 1 to {stack.n} "
+                        "(the design's number of stages), or -1 for the top.")
+        index = -1
+    freq = MODEL_FREQ_HZ
+    if m is not None:
+        lo, hi = float(m.freq_hz[0]), float(m.freq_hz[-1])
+        freq = np.logspace(np.log10(lo / 1.5), np.log10(hi * 1.5), 400)
+        if not out["error"]:
+            try:
+                out["fit"] = vc.fit_transmissibility(m, stack, damping=damping, elements=elements, stage=index)
+            except (vc.StackValueError, ValueError) as exc:
+                out["error"] = f"The fit was refused: {str(exc)[:300]}"
+    fit = out["fit"]
+    out["freq"] = freq
+    out["design_db"] = vc.transmissibility_db(stack, freq, index)
+    out["fit_db"] = fit.model_curve_db(freq) if fit is not None else None
+    mc = vc.monte_carlo(fit.to_stack() if fit is not None else stack, vc.ParameterSpread(k_pct, c_pct, dist),
+                        draws=draws, seed=0, floor=None)
+    out["mc"] = mc
+    iso = np.asarray(mc.isolation_frequency_hz, dtype=float)
+    iso = iso[np.isfinite(iso)]
+    if iso.size:
+        lo, hi = iso.min(), iso.max()
+        edges = np.linspace(lo, hi if hi > lo else lo * 1.01 + 1e-9, HIST_BINS + 1)
+        counts, edges = np.histogram(iso, edges)
+    else:
+        counts, edges = np.zeros(0), np.zeros(1)
+    out["hist"] = (counts, edges)
+    return out
+
+
+@register_view
+class MeasuredView(View):
+    name = "measured"
+    tab = "measured"
+    stage = 1
+    order = 10
+    reads = ("measured", "design.stack")
+
+    @staticmethod
+    def inputs(s):
+        p = s.measured
+        return (p.measurement, p.fit_damping, p.fit_elements, p.stage, s.design.stack,
+                (p.stiffness_pct, p.damping_pct, p.distribution), p.draws)
+
+    compute = staticmethod(compute_measured)
+
+    def __init__(self, session):
+        super().__init__(session)
+        p = self.part = self.state.measured
+        w = pn.widgets
+        box = dict(sizing_mode="stretch_width", margin=(2, 8))
+        half = dict(width=145, margin=(2, 8))
+        self.csv_upload = w.FileInput(accept=".csv,.txt,text/csv", css_classes=["upload-transmissibility-csv"], **box)
+        self.uff_upload = w.FileInput(accept=".uff,.unv,.txt", css_classes=["upload-transmissibility-uff"], **box)
+        self.widgets = {
+            "stage": w.IntInput(label="stage measured (-1 top)", value=p.stage, css_classes=["ctl-measured-stage"], **half),
+            "fit_elements": w.Select(label="fitted constants", options={"one K, C/η for all": "shared", "per element": "each"},
+                                     value=p.fit_elements, css_classes=["ctl-measured-elements"], **half),
+            "fit_damping": w.Select(label="damping model", options=list(DAMPING_CHOICES), value=p.fit_damping,
+                                    css_classes=["ctl-measured-damping"], **box),
+            "stiffness_pct": w.FloatInput(label="K spread [%]", value=p.stiffness_pct, css_classes=["ctl-mc-k"], **half),
+            "damping_pct": w.FloatInput(label="C/η spread [%]", value=p.damping_pct, css_classes=["ctl-mc-c"], **half),
+            "distribution": w.Select(label="distribution", options=list(DISTRIBUTIONS), value=p.distribution,
+                                     css_classes=["ctl-mc-dist"], **half),
+            "draws": w.IntInput(label="draws", value=p.draws, css_classes=["ctl-mc-draws"], **half),
+        }
+        self.bindings = [field_binding(widget, p, name) for name, widget in self.widgets.items()]
+        self.use = w.Button(label="Use the fitted values", color="primary", disabled=True,
+                            css_classes=["btn-use-fit"], **box)
+        self.message = MessagePane("msg-measured", "danger", margin=(2, 8))
+        self.fit_table = pn.pane.HTML("", css_classes=["measured-fit-table"], stylesheets=[CSS], sizing_mode="stretch_width",
+                                      margin=(4, 8))
+        self.mc_summary = pn.pane.HTML("", css_classes=["measured-mc-summary"], stylesheets=[CSS],
+                                       sizing_mode="stretch_width", margin=(4, 8))
+        self.csv_upload.param.watch(safe(p, lambda e: e.new is not None and p.load_file(e.new, self.csv_upload.filename, "csv"),
+                                         "reading the transmissibility file"), "value")
+        self.uff_upload.param.watch(safe(p, lambda e: e.new is not None and p.load_file(e.new, self.uff_upload.filename, "uff"),
+                                         "reading the universal file"), "value")
+        self.use.on_click(safe(p, lambda e: self.use_fit(), "using the fitted values"))
+        self._watcher = p.param.watch(lambda *e: self.message.show(p.error), ["error", "error_count"])
+        self._fit = None
+        self._build_figures()
+
+    @property
+    def errors(self) -> int:
+        return self.part.error_count
+
+    def _build_figures(self) -> None:
+        tools = "pan,wheel_zoom,box_zoom,reset,save"
+        self.bode = figure(name="measured-bode-fig", height=330, x_axis_type="log", sizing_mode="stretch_width", tools=tools,
+                           x_axis_label="frequency [Hz]", y_axis_label="|X/Y0| [dB]", min_border_left=60)
+        self.bode.title.text = "Measured transmissibility over the model"
+        self.design_src = ColumnDataSource(dict(f=[], db=[]), name="measured-design-src")
+        self.meas_src = ColumnDataSource(dict(f=[], db=[]), name="measured-points-src")
+        self.fit_src = ColumnDataSource(dict(f=[], db=[]), name="measured-fit-src")
+        self.bode.line("f", "db", source=self.design_src, line_color="#888888", line_width=2, line_dash="dashed",
+                       legend_label="design (model)")
+        self.bode.scatter("f", "db", source=self.meas_src, size=4, color="#1f3b73", legend_label="measured")
+        self.bode.line("f", "db", source=self.fit_src, line_color="#c2185b", line_width=2.5, legend_label="fitted model")
+        self.hist = figure(name="measured-hist-fig", height=280, sizing_mode="stretch_width", tools=tools,
+                           x_axis_label="isolation frequency [Hz]", y_axis_label="draws", min_border_left=60)
+        self.hist.title.text = "Robustness: isolation frequency over the rubber's spread"
+        self.hist_src = ColumnDataSource(dict(left=[], right=[], top=[]), name="measured-hist-src")
+        self.hist.quad(left="left", right="right", top="top", bottom=0, source=self.hist_src, fill_color="#4c78a8",
+                       line_color="white", legend_label="Monte Carlo draws")
+        self.nominal = Span(location=0, dimension="height", line_color="#c2185b", line_width=2, visible=False)
+        self.hist.add_layout(self.nominal)
+        for fig in (self.bode, self.hist):
+            fig.toolbar.logo = None
+            fig.legend.label_text_font_size = "9pt"
+            fig.legend.location = "bottom_left" if fig is self.bode else "top_right"
+
+    def use_fit(self) -> bool:
+        fit = self._fit
+        if fit is None:
+            self.part.refuse("Upload a measured transmissibility first: there is no fit to use.")
+            return False
+        s = fit.to_stack()
+        d = self.state.design
+        return d.submit(mode="per stage", n=s.n, masses=list(map(float, s.masses)), stiffnesses=list(map(float, s.stiffnesses)),
+                        dampings=list(map(float, s.dampings)), loss_factors=list(map(float, s.loss_factors)))
+
+    def draw(self, r: dict) -> None:
+        for b in self.bindings:
+            b.sync()
+        self.message.show(r["error"] or self.part.error)
+        m, fit = r["measurement"], r["fit"]
+        self._fit = fit
+        self.design_src.data = dict(f=r["freq"], db=r["design_db"])
+        if m is not None:
+            self.meas_src.data = dict(f=m.freq_hz, db=20 * np.log10(m.magnitude))
+        else:
+            self.meas_src.data = dict(f=[], db=[])
+        self.fit_src.data = dict(f=r["freq"], db=r["fit_db"]) if fit is not None else dict(f=[], db=[])
+        counts, edges = r["hist"]
+        self.hist_src.data = dict(left=edges[:-1], right=edges[1:], top=counts)
+        mc = r["mc"]
+        nominal = mc.nominal.get("isolation_frequency_hz")
+        if nominal is not None and np.isfinite(nominal):
+            self.nominal.update(location=nominal, visible=True)
+        self.use.disabled = fit is None
+        self.fit_table.object = self._fit_html(m, fit)
+        self.mc_summary.object = self._mc_html(mc, fit is not None)
+
+    def _fit_html(self, m, fit) -> str:
+        if m is None:
+            return ("<div class='ftt'><table><tr><td class='note'>No measurement yet. CSV: <code>frequency_Hz, "
+                    "magnitude_dB</code> (or <code>magnitude</code> linear), optional <code>phase_deg</code> and "
+                    "<code>coherence</code>; or a universal file, dataset 58.</td></tr></table></div>")
+        rows = [f"<tr><td>measurement</td><td class='num'>{html.escape(self.part.file_name)}: {m.freq_hz.size} lines, "
+                f"{m.freq_hz[0]:.3g}–{m.freq_hz[-1]:.3g} Hz</td></tr>"]
+        if fit is None:
+            return f"<div class='ftt'><table>{''.join(rows)}</table></div>"
+        rows.append("<tr><th>parameter</th><th>value ± standard error (95 % interval)</th></tr>")
+        for rec in fit.to_records():
+            unit = html.escape(rec["unit"] or "")
+            rows.append(f"<tr><td>{html.escape(rec['name'])}</td><td class='num'>{rec['value']:.4g} ± {rec['stderr']:.2g} {unit}"
+                        f" ({rec['ci_low']:.4g} to {rec['ci_high']:.4g})</td></tr>")
+        sel = fit.selection
+        if sel is not None:
+            verdict = "the data prefer it" if sel.distinguishable else "both models are supported"
+            rows.append(f"<tr><td>damping model ({sel.criterion})</td><td class='num'>{sel.chosen}: ΔAIC = {sel.delta_aic:.3g}, "
+                        f"{verdict}</td></tr>")
+        else:
+            rows.append(f"<tr><td>damping model</td><td class='num'>{fit.damping_model} (as chosen)</td></tr>")
+        rows.append(f"<tr><td>residual: rms of the normalised residual; reduced χ²</td><td class='num'>"
+                    f"{float(np.sqrt(np.mean(fit.normalised_residual ** 2))):.3g}; {fit.reduced_chi_square:.3g} "
+                    f"({fit.n_points} points, {fit.dof} dof)</td></tr>")
+        return f"<div class='ftt measured-fit' data-model='{fit.damping_model}'><table>{''.join(rows)}</table></div>"
+
+    def _mc_html(self, mc, fitted: bool) -> str:
+        lo, hi = mc.probability_interval
+        iso = np.asarray(mc.isolation_frequency_hz, dtype=float)
+        q = np.nanpercentile(iso, [5, 50, 95]) if np.isfinite(iso).any() else [np.nan] * 3
+        centre = "the fitted stack" if fitted else "the design"
+        return (f"<div class='ftt measured-mc' data-probability='{mc.probability:.6g}'><table>"
+                f"<tr><td>Monte Carlo around {centre}</td><td>{mc.draws} draws, {html.escape(mc.spread.describe())}</td></tr>"
+                f"<tr><td>P(meets {html.escape(mc.requirement)})</td><td class='num' style='width:45%'>{100 * mc.probability:.1f} % ± "
+                f"{100 * mc.probability_stderr:.1f} % (95 %: {100 * lo:.1f}–{100 * hi:.1f} %)</td></tr>"
+                f"<tr><td>isolation frequency at {mc.isolation_db:g} dB: 5 / 50 / 95 %</td><td class='num'>"
+                f"{q[0]:.4g} / {q[1]:.4g} / {q[2]:.4g} Hz</td></tr></table></div>")
+
+    def panel(self) -> pn.Row:
+        wd = self.widgets
+        left = pn.Column(
+            label("Measured transmissibility"), pn.pane.HTML("CSV", margin=(0, 8)), self.csv_upload,
+            pn.pane.HTML("universal file (dataset 58)", margin=(0, 8)), self.uff_upload,
+            pn.Row(wd["stage"], wd["fit_elements"]), wd["fit_damping"], self.use,
+            label("Robustness (Monte Carlo)"), pn.Row(wd["stiffness_pct"], wd["damping_pct"]),
+            pn.Row(wd["distribution"], wd["draws"]), self.message.pane,
+            width=330,
+        )
+        plots = pn.Column(
+            pn.Column(pn.pane.Bokeh(self.bode, sizing_mode="stretch_width"), css_classes=["plot-measured-bode"],
+                      sizing_mode="stretch_width"),
+            self.mc_summary,
+            pn.Column(pn.pane.Bokeh(self.hist, sizing_mode="stretch_width"), css_classes=["plot-measured-hist"],
+                      sizing_mode="stretch_width"),
+            sizing_mode="stretch_width")
+        right = pn.Column(self.fit_table, plots, sizing_mode="stretch_width")
+        return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["tab-measured"])
+
+    def close(self) -> None:
+        close_all(self.bindings)
+        self.part.param.unwatch(self._watcher)
+
+
+register_tab(Tab("measured", "Measured transmissibility", order=60, parts=(MeasuredInputs,),
+                 layout=lambda views, session: views["measured"].panel()))

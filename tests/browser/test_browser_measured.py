@@ -1,0 +1,93 @@
+"""The measured-transmissibility tab in a real browser: upload the worked example's measurement,
+see it over the model with the fit and its table, and the robustness histogram; a bad file is
+refused with a message. Screenshots (1400 × 900) go to test-artifacts/ to be looked at."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from stm_vis_testkit import browser as bh
+from stm_vis_testkit.env import REPO
+
+pytestmark = pytest.mark.browser
+
+FTT = ".app-status-inner"
+EXAMPLE = REPO / "examples" / "measured_stack.csv"
+#: The stack the example measured, as built (README's worked example): five 26 g plates and a
+#: 636 g top, viton guessed at the paper's K with η 0.3; opened as a link.
+AS_BUILT = ("mode=per%20stage&Ms=0.026%2C0.026%2C0.026%2C0.026%2C0.026%2C0.636&Ks=" + "%2C".join(["81200"] * 6)
+            + "&Cs=" + "%2C".join(["0"] * 6) + "&etas=" + "%2C".join(["0.3"] * 6))
+
+
+def dataset(page) -> dict:
+    page.evaluate(bh._DEEP_QUERY_JS)
+    return page.evaluate(f"() => Object.assign({{}}, window.__stmDeepQuery('{FTT}').dataset)")
+
+
+def wait_until(condition, timeout: float = 90.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.25)
+
+
+#: The text of an element and of every shadow root below it (Bokeh renders panes in shadow DOM).
+DEEP_TEXT = """el => { const walk = n => n ? [...(n.shadowRoot ? n.shadowRoot.childNodes : []),
+    ...n.childNodes].map(c => c.nodeType === 3 ? c.textContent : walk(c)).join('') : '';
+    return walk(el); }"""
+
+
+def text_of(page, css: str) -> str:
+    return page.locator(css).first.evaluate(DEEP_TEXT)
+
+
+@pytest.mark.slow
+def test_measured_tab_overlays_fits_and_shows_the_histogram(browser, dashboard_server):
+    ctx = bh.new_context(browser, {"width": 1400, "height": 900})
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(60_000)
+        console = bh.ConsoleLog(page)
+        bh.open_dashboard(page, f"{dashboard_server.url}?tab=measured&{AS_BUILT}")
+        wait_until(lambda: dataset(page).get("tab") == "measured" and dataset(page).get("busy") == "false",
+                   what="the measured tab")
+        hist = wait_until(lambda: (bh.source_data(page, "measured-hist-src") or {}).get("top"), what="the histogram")
+        assert sum(hist) > 0  # the design's robustness before any file
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / "measured-tab-empty.png"))
+
+        page.locator(".upload-transmissibility-csv input[type=file]").first.set_input_files(
+            files=[{"name": EXAMPLE.name, "mimeType": "text/csv", "buffer": EXAMPLE.read_bytes()}])
+        points = wait_until(lambda: (bh.source_data(page, "measured-points-src") or {}).get("f"), 120,
+                            "the measured points")
+        assert len(points) == 3993  # every line of the example file
+        fitted = wait_until(lambda: (bh.source_data(page, "measured-fit-src") or {}).get("f"), 120, "the fitted curve")
+        assert len(fitted) > 100
+        wait_until(lambda: dataset(page).get("busy") == "false", what="idle")
+        table = text_of(page, ".measured-fit-table")
+        assert "±" in table and "ΔAIC" in table and EXAMPLE.name in table, table
+        assert "hysteretic" in table, table  # the example's rubber is hysteretic (README: decisively)
+        summary = text_of(page, ".measured-mc-summary")
+        assert "Monte Carlo around the fitted stack" in summary and "1000 draws" in summary, summary
+        assert page.locator(".btn-use-fit button").first.is_enabled()
+        bh.wait_for_quiet(page, quiet_ms=300)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / "measured-tab-fitted.png"))
+
+        errors = int(dataset(page)["errors"])
+        page.locator(".upload-transmissibility-csv input[type=file]").first.set_input_files(
+            files=[{"name": "<b>bad</b>.csv", "mimeType": "text/csv",
+                    "buffer": b"frequency_Hz, magnitude_dB\n10, -3\n5, -4\n20, -6\n"}])
+        wait_until(lambda: int(dataset(page)["errors"]) > errors, what="the refusal")
+        msg = wait_until(lambda: text_of(page, ".msg-measured").strip(), what="the message")
+        assert "<b>bad</b>.csv" in msg and "line" in msg and "previous measurement is kept" in msg, msg
+        assert page.locator(".msg-measured b").count() == 0, "markup from the file name reached the page"
+        assert len((bh.source_data(page, "measured-points-src") or {}).get("f")) == 3993  # kept
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / "measured-tab-refused.png"))
+        assert not console.errors(), console.errors()
+    finally:
+        ctx.close()
