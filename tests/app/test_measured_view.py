@@ -141,3 +141,22 @@ def test_bad_settings_are_refused_with_their_range():
         assert not m.submit(stage=0)
     finally:
         p.close()
+
+
+def test_a_universal_file_is_read_through_its_own_upload(tab, tmp_path):
+    """Dataset 58 written with pyuff (the library the reader uses), from the same known stack."""
+    import pyuff  # a dependency of vis_core (pyproject), never skipped
+    p, v, part = tab
+    m = vc.simulate_transmissibility_measurement(TRUE, np.arange(2.0, 600.0, 2.0), seed=5)
+    h = m.magnitude * np.exp(1j * np.radians(m.phase_deg))
+    path = tmp_path / "stack.uff"
+    pyuff.UFF(str(path)).write_sets(pyuff.prepare_58(
+        func_type=4, rsp_node=3, rsp_dir=3, ref_node=0, ref_dir=3, x=m.freq_hz, data=h, abscissa_spacing=0,
+        abscissa_spec_data_type=18, ordinate_spec_data_type=12, orddenom_spec_data_type=12, id1="stack"), mode="overwrite")
+    assert part.load_file(path.read_bytes(), "stack.uff", "uff"), part.error
+    # E20.12 in the file: 12 significant digits
+    np.testing.assert_allclose(v.meas_src.data["f"], m.freq_hz, rtol=1e-11)
+    assert v._fit is not None and "stack.uff" in v.fit_table.object
+    # a CSV sent to the universal-file upload is refused as one, naming the kind it expected
+    assert not part.load_file(b"frequency_Hz, magnitude_dB\n1, 0\n2, 0\n", "x.csv", "uff")
+    assert "universal file" in part.error and part.measurement is not None
