@@ -8,8 +8,9 @@ squares on log magnitude, coherence as the weight; viscous against hysteretic da
 design when nothing is measured) and gives the distribution of the isolation frequency and the
 probability of meeting 120 dB at and above 800 Hz.
 
-The settings are fields (links and design files carry them); a link cannot carry the file.
-A refused file leaves the previous measurement untouched.
+The settings are fields (links and design files carry them). The file itself goes into the
+design JSON and, when small enough, into the link (stm_vis_app/persistence.py). A refused file
+leaves the previous measurement untouched.
 """
 
 from __future__ import annotations
@@ -59,30 +60,39 @@ class MeasuredInputs(Part):
 
     def check(self, clean: dict) -> None:
         if "stage" in clean and clean["stage"] == 0:
-            raise coerce.InputError("stage measured", 0, "a stage from 1 to n, or -1 for the top")
+            raise coerce.InputError("stage measured", 0, "a stage from 1 to n, or −1 for the top")
 
     def spread(self) -> vc.ParameterSpread:
         return vc.ParameterSpread(self.stiffness_pct, self.damping_pct, self.distribution)
 
     def load_file(self, data, filename, file_format: str) -> bool:
-        """A transmissibility file (``file_format`` "csv" or "uff"); False (and a message) if refused."""
+        """A transmissibility file (``file_format`` "csv", "uff" or "auto"); False (and a message) if refused."""
         name = inert(filename or "uploaded file")
         if data is None:
             return False
         if not isinstance(data, (bytes, bytearray)):
-            self.refuse(f"File {name!r} was refused: expected the file's bytes.")
+            self.refuse(f"File {name!r} could not be read: no data arrived.")
             return False
         if len(data) > limits.MAX_UPLOAD_BYTES:
-            self.refuse(f"File {name!r} ({len(data)} bytes) was refused: expected at most "
-                        f"{limits.MAX_UPLOAD_BYTES} bytes (STM_VIS_MAX_UPLOAD_BYTES).")
+            self.refuse(f"File {name!r} is too large: it has {len(data)} bytes, the limit is "
+                        f"{limits.MAX_UPLOAD_BYTES} bytes (STM_VIS_MAX_UPLOAD_BYTES). The previous measurement is kept.")
             return False
-        kind = "CSV" if file_format == "csv" else "universal file (dataset 58)"
+        kind = {"csv": "a transmissibility CSV", "uff": "a universal file (dataset 58)"}.get(file_format,
+                                                                                        "a transmissibility file")
         try:
             m = vc.read_transmissibility(bytes(data), file_format=file_format, max_bytes=limits.MAX_UPLOAD_BYTES,
                                          source=f"file {name}")
         except (vc.DataFileError, vc.StackValueError) as exc:
-            self.refuse(f"File {name!r} was refused as a transmissibility {kind}: "
+            self.refuse(f"File {name!r} could not be used as {kind}: "
                         f"{coerce.clip_text(str(exc), 300).rstrip('.')}. The previous measurement is kept.")
             return False
         self.apply({"measurement": m, "file_name": name, "file_bytes": bytes(data)})
         return True
+
+    def load_saved(self, data, filename) -> bool:
+        """A file saved in a design JSON or a link (its kind read from its first line)."""
+        return self.load_file(data, filename, "auto")
+
+    def clear_file(self) -> None:
+        """Forget the measurement (the plots then show the design alone)."""
+        self.apply({"measurement": None, "file_name": "", "file_bytes": None})

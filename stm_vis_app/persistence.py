@@ -7,19 +7,28 @@
   widget); a bad value is reported and the good ones are kept. Missing keys mean defaults.
   A query over :data:`MAX_QUERY_CHARS` is refused unread.
 * **Design files** (:func:`to_json`, :func:`load_json`): version 2 holds every part's fields, the
-  pins and the uploaded files (floor spectrum, rubber measurements) as text, so a file reproduces
-  the page completely; version 1 files (the design and view settings only) still load.
+  pins and the uploaded files (floor spectrum, rubber measurements, measured transmissibility)
+  as text (base64 for a file that is not UTF-8), so a file reproduces the page completely;
+  version 1 files (the design and view settings only) still load. An embedded file goes
+  through the same reader and the same size limit as an upload.
 
-What a link cannot carry: uploaded files (a floor spectrum, rubber measurements). A link made
-while a floor file is in use says so when opened (the budget then uses the criterion); the
-rubber's measured K, C and η are carried as numbers.
+What a link cannot carry: uploaded floor spectra and rubber measurements. A link made while a
+floor file is in use says so when opened (the budget then uses the criterion); the rubber's
+measured K, C and η are carried as numbers. A measured transmissibility travels in the link
+(``m_name``, and ``m_file``: the file zlib-compressed, base64url) when that takes at most
+:data:`MAX_LINK_FILE_CHARS` characters; a larger one is named in the link, and the page opened
+from it says to load the design JSON instead.
 """
 
 from __future__ import annotations
 
+import base64
+import binascii
+import functools
 import json
 import math
 import urllib.parse
+import zlib
 from typing import Any
 
 import vis_core as vc
@@ -34,7 +43,38 @@ VERSION = 2
 MAX_QUERY_CHARS = 8192
 #: Files embedded in a design JSON: part key -> ((bytes field, name field, loader method), ...)
 FILES = {"floor": (("file_bytes", "file_name", "load_file"),),
-         "rubber": (("load_bytes", "load_name", "load_file"), ("ring_bytes", "ring_name", "ring_file"))}
+         "rubber": (("load_bytes", "load_name", "load_file"), ("ring_bytes", "ring_name", "ring_file")),
+         "measured": (("file_bytes", "file_name", "load_saved"),)}
+#: Longest measured-transmissibility file a link carries, compressed and encoded [characters]:
+#: with every other field the query stays under MAX_QUERY_CHARS, and under the 8 kB request
+#: line that proxies such as nginx accept by default (large_client_header_buffers).
+MAX_LINK_FILE_CHARS = 4000
+LINK_FILE_KEYS = ("m_name", "m_file")
+#: Largest design file read [bytes]: it may embed a spectrum, two rubber measurements and a
+#: measured transmissibility (each within the upload limit), one of them base64 (4/3 larger).
+MAX_DESIGN_FILE_BYTES = 5 * limits.MAX_UPLOAD_BYTES
+
+
+@functools.lru_cache(maxsize=16)
+def link_file_token(data: bytes) -> str | None:
+    """The link's text of a measured file (zlib, base64url without padding), or None when too long."""
+    token = base64.urlsafe_b64encode(zlib.compress(data, 9)).decode("ascii").rstrip("=")
+    return token if len(token) <= MAX_LINK_FILE_CHARS else None
+
+
+def link_file_bytes(token: str) -> bytes:
+    """Inverse of :func:`link_file_token`, bounded: never inflates beyond the upload limit."""
+    if len(token) > MAX_LINK_FILE_CHARS:
+        raise InputError("the link's measured file", token, f"at most {MAX_LINK_FILE_CHARS} characters")
+    try:
+        raw = base64.urlsafe_b64decode(token + "=" * (-len(token) % 4))
+        inflate = zlib.decompressobj()
+        data = inflate.decompress(raw, limits.MAX_UPLOAD_BYTES + 1)
+    except (binascii.Error, ValueError, zlib.error):
+        raise InputError("the link's measured file", token, "a file saved by this app") from None
+    if len(data) > limits.MAX_UPLOAD_BYTES or inflate.unconsumed_tail:
+        raise InputError("the link's measured file", token, f"a file of at most {limits.MAX_UPLOAD_BYTES} bytes")
+    return data
 
 
 def _url_text(value) -> str:
@@ -62,6 +102,11 @@ def query_items(parts: dict[str, dict[str, Any]], part_classes: dict[str, type[P
                 items.append((field.url, json.dumps(to_compact(value), separators=(",", ":"), ensure_ascii=False)))
             else:
                 items.append((field.url, _url_text(value)))
+        if key == "measured" and values.get("file_bytes"):
+            items.append((LINK_FILE_KEYS[0], str(values.get("file_name") or "measurement")))
+            token = link_file_token(bytes(values["file_bytes"]))
+            if token is not None:
+                items.append((LINK_FILE_KEYS[1], token))
     return items
 
 
@@ -101,7 +146,7 @@ def apply_query(state, search: str) -> list[str]:
         state.design.refuse(msg)
         return [msg]
     fields = _url_fields(state)
-    unknown = sorted(k for k in given if k not in fields)
+    unknown = sorted(k for k in given if k not in fields and k not in LINK_FILE_KEYS)
     bad = [f"The link's {coerce.clip_text(', '.join(unknown), 80)!s} {'is' if len(unknown) == 1 else 'are'} not known "
            "to this version and was ignored."] if unknown else []
     per_part: dict[str, dict] = {key: {} for key in state.parts}
@@ -138,11 +183,31 @@ def apply_query(state, search: str) -> list[str]:
                 bad.append("The link was made with an uploaded floor spectrum, which a link cannot carry; the budget "
                            "uses the floor criterion. Load the design JSON to see the measured floor.")
             bad += part.submit_partial(changes)
+        if "measured" in state.parts:
+            bad += _measured_file_of_link(state.parts["measured"], given)
         if preset != "custom" and not state.matches_preset(preset):
             state.design.apply({"preset": "custom"})
     if bad:
         state.design.refuse(" ".join(bad))
     return bad
+
+
+def _measured_file_of_link(part, given: dict) -> list[str]:
+    """Read the link's measured file (or forget the page's: a link without one has none)."""
+    name = given.get(LINK_FILE_KEYS[0])
+    if name is None:
+        if part.file_bytes is not None:
+            part.clear_file()
+        return []
+    name = coerce.clip_text(name, 80)
+    if LINK_FILE_KEYS[1] not in given:
+        return [f"The link was made with the measured file {name!r}, too large for a link; "
+                "load the design JSON to see the measurement."]
+    try:
+        data = link_file_bytes(given[LINK_FILE_KEYS[1]])
+    except InputError as exc:
+        return [str(exc)]
+    return [] if part.load_saved(data, name) else [part.error]
 
 
 def _from_url_text(p, text: str):
@@ -168,8 +233,11 @@ def to_json(state) -> str:
         for bytes_field, name_field, _ in FILES.get(key, ()):
             data = getattr(part, bytes_field)
             if data is not None:
-                values[f"file:{bytes_field}"] = {"name": getattr(part, name_field),
-                                                 "text": bytes(data).decode("utf-8", "replace")}
+                try:
+                    saved = {"text": bytes(data).decode("utf-8")}
+                except UnicodeDecodeError:  # e.g. a binary universal file: kept byte for byte
+                    saved = {"base64": base64.b64encode(bytes(data)).decode("ascii")}
+                values[f"file:{bytes_field}"] = {"name": getattr(part, name_field), **saved}
         doc[key] = values
     return json.dumps(doc, indent=2, ensure_ascii=False)
 
@@ -178,7 +246,7 @@ def load_json(state, text, source: str = "design file") -> bool:
     """Load a design saved by :func:`to_json` (or a version 1 file); all or nothing."""
     source = coerce.clip_text(source, 120)
     size = len(text) if isinstance(text, (bytes, bytearray, str)) else 0
-    budget = 3 * limits.MAX_UPLOAD_BYTES  # a file may embed two measurement files and a spectrum
+    budget = MAX_DESIGN_FILE_BYTES
     if size > budget:
         state.design.refuse(f"{source} is {size} bytes; design files up to {budget} bytes are accepted.")
         return False
@@ -215,9 +283,10 @@ def _load_v2(state, data: dict, source: str) -> bool:
             for name, value in values.items():
                 if name.startswith("file:"):
                     spec = {b: (n, loader) for b, n, loader in FILES.get(key, ())}.get(name[5:])
-                    if spec is None or not isinstance(value, dict) or not isinstance(value.get("text"), str):
+                    payload = _embedded_file(value) if spec is not None else None
+                    if payload is None:
                         raise InputError(f"{key} {name}", value, "a file saved by this app")
-                    files.append((part, spec[1], value["text"].encode("utf-8"), str(value.get("name", "file"))))
+                    files.append((part, spec[1], payload, str(value.get("name", "file"))))
                     continue
                 if name not in cls.FIELDS:
                     raise InputError(f"{key}.{coerce.clip_text(name, 40)}", value, f"one of {', '.join(cls.FIELDS)}")
@@ -236,6 +305,9 @@ def _load_v2(state, data: dict, source: str) -> bool:
         for key, part in state.parts.items():
             defaults = {n: part.param[n].default for n in type(part).FIELDS if n not in staged[key] and n not in later[key]}
             part.apply({**{n: (list(v) if isinstance(v, list) else v) for n, v in defaults.items()}, **staged[key]})
+        for part in state.parts.values():  # a design saved without a measured file has none
+            if hasattr(part, "clear_file") and not any(f[0] is part for f in files):
+                part.clear_file()
         for part, loader, payload, name in files:
             if not getattr(part, loader)(payload, name):
                 state.design.refuse(f"{source}: the embedded file {coerce.clip_text(name)!r} could not be read.")
@@ -245,6 +317,20 @@ def _load_v2(state, data: dict, source: str) -> bool:
         if preset != "custom" and preset in state.design.param["preset"].objects and state.matches_preset(preset):
             state.design.apply({"preset": preset})
     return True
+
+
+def _embedded_file(value) -> bytes | None:
+    """The bytes of a file embedded by :func:`to_json` (``text`` or ``base64``), or None."""
+    if not isinstance(value, dict):
+        return None
+    if isinstance(value.get("text"), str):
+        return value["text"].encode("utf-8")
+    if isinstance(value.get("base64"), str):
+        try:
+            return base64.b64decode(value["base64"], validate=True)
+        except (binascii.Error, ValueError):
+            return None
+    return None
 
 
 V1_KEYS = {"preset": ("design", "preset"), "n": ("design", "n"), "mass": ("design", "mass"),

@@ -4,8 +4,12 @@ The figures are built once with a fixed pool of line renderers; a redraw replace
 columns that changed (``ColumnDataSource.data.update``: a new design on the same grid sends dB
 and phase, not the frequencies again), as float32 typed arrays (binary in Bokeh's protocol;
 float32 keeps 7 significant digits, 1e-4 dB at −1000 dB, far below a pixel). A vertical
-crosshair is shared by both figures. The markers (target, isolation frequency, natural
-frequencies, main peak) are the ``markers`` view's, one stage later.
+crosshair is shared by both figures, and a read-out under them gives every shown curve's gain
+and phase at the pointer's frequency (:data:`READOUT_JS`: in the browser, no server round trip).
+The markers (target, isolation frequency, natural frequencies, main peak) and the shading of
+the range where the lumped model stops holding (:func:`vis_core.validity.stack_validity`) are
+the ``markers`` view's, one stage later; the uploaded measurement (the measured tab's file) is
+the ``measurement`` view's.
 """
 
 from __future__ import annotations
@@ -15,10 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from bokeh.core.properties import value
+from bokeh.events import MouseMove
 from bokeh.models import (
+    BoxAnnotation,
     ColumnDataSource,
     CrosshairTool,
+    CustomJS,
     DataRange1d,
+    Div,
     HoverTool,
     Label,
     Legend,
@@ -29,10 +37,11 @@ from bokeh.models import (
 from bokeh.plotting import figure
 
 import vis_core as vc
-from stm_vis_app import results
+from stm_vis_app import results, wording
 from stm_vis_app.results import Curve
 from stm_vis_app.view_settings import bode_grid, shown_stages
 from stm_vis_app.views.registry import View, register_view
+from vis_core.validity import stack_validity
 
 #: Line renderers in the pool: top + 8 compared n + 6 pins + 1 chosen K. The other stages
 #: (up to 29) share one multi_line per figure: a renderer costs ~6 ms to build per session.
@@ -49,6 +58,70 @@ LABEL_ROOM = 0.08
 #: Most legend entries in one column; more go into further columns (n = 12 with every stage shown).
 LEGEND_ROWS = 6
 SELECTED_K_COLOR = "#c2185b"
+MEASURED_COLOR = "#111111"
+#: The range where the lumped model stops holding (plates bend, rubber has standing waves).
+INVALID_COLOR = "#9e9e9e"
+READOUT_HINT = "Move the pointer over the plot: every shown curve's gain and phase at that frequency."
+
+#: The read-out, in the browser: each shown curve interpolated linearly in log f at the pointer's
+#: frequency (a binary search per curve: 16 curves of 2000 points cost microseconds), at most
+#: once per animation frame. It writes into the Div's own element instead of setting the Div's
+#: text, which would send every pointer move to the server. Labels (pin names are user text)
+#: are escaped.
+READOUT_JS = """
+const x = cb_obj.x;
+if (!(x > 0) || !isFinite(x)) { return; }
+div._stm_x = x;
+if (div._stm_frame) { return; }
+div._stm_frame = requestAnimationFrame(() => {
+  div._stm_frame = null;
+  const view = (typeof Bokeh !== 'undefined' && Bokeh.index) ? Bokeh.index.find_one(div) : null;
+  if (view == null || view.markup_el == null) { return; }
+  const fx = div._stm_x, lx = Math.log10(fx);
+  const esc = (t) => String(t).replace(/[&<>"']/g, (c) => ({'&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;'}[c]));
+  const at = (fs, ys) => {
+    const n = fs ? fs.length : 0;
+    if (n < 2 || ys == null || ys.length !== n || fx < fs[0] || fx > fs[n - 1]) { return NaN; }
+    let lo = 0, hi = n - 1;
+    while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (fs[mid] <= fx) { lo = mid; } else { hi = mid; } }
+    const a = Math.log10(fs[lo]), b = Math.log10(fs[hi]);
+    const t = b > a ? (lx - a) / (b - a) : 0;
+    return ys[lo] + t * (ys[hi] - ys[lo]);
+  };
+  const colour = (c) => typeof c === 'string' ? c : ((c && c.value) || '#000');
+  const rows = [];
+  const add = (label, color, db, ph) => {
+    if (!isFinite(db) && !isFinite(ph)) { return; }
+    const g = isFinite(db) ? db.toFixed(2) + ' dB' : '—';
+    const p = isFinite(ph) ? ph.toFixed(1) + '°' : '';
+    rows.push(`<span class="ro-item" data-label="${esc(label)}" data-db="${db}" data-phase="${ph}">` +
+              `<i style="background:${esc(color)}"></i>${esc(label)}: <b>${g}</b>${p ? ', ' + p : ''}</span>`);
+  };
+  for (let i = 0; i < lines.length; i++) {
+    const r = lines[i];
+    if (!r.visible) { continue; }
+    const d = r.data_source.data;
+    add(r.name, colour(r.glyph.line_color), at(d.f, d.db), at(d.f, d.phase));
+  }
+  if (stages.visible) {
+    const d = stage_src.data;
+    for (let j = 0; j < (d.label || []).length; j++) {
+      add(d.label[j], d.color[j], at(d.xs[j], d.db[j]), at(d.xs[j], d.phase[j]));
+    }
+  }
+  if (measured.visible) {
+    const d = measured.data_source.data;
+    add(measured.name, colour(measured.glyph.fill_color), at(d.f, d.db), at(d.f, d.phase));
+  }
+  const f = fx >= 1e3 ? (fx / 1e3).toPrecision(4) + ' kHz' : fx.toPrecision(4) + ' Hz';
+  view.markup_el.innerHTML = `<div class="ro" data-f="${fx}"><span class="ro-f">f = ${f}</span>${rows.join('')}</div>`;
+});
+"""
+READOUT_CSS = """
+.ro { display: flex; flex-wrap: wrap; gap: 2px 14px; font-size: 12px; line-height: 16px; color: #24292f; }
+.ro-f { font-weight: 600; min-width: 92px; }
+.ro-item i { display: inline-block; width: 10px; height: 10px; margin-right: 4px; border-radius: 2px; }
+"""
 
 
 @dataclass(frozen=True)
@@ -194,9 +267,35 @@ class BodeView(View):
         self.stage_mag = self.mag.multi_line("xs", "db", source=self.stage_src, line_color="color", line_width=1.6,
                                              legend_field="label")
         self.stage_phase = self.phase.multi_line("xs", "phase", source=self.stage_src, line_color="color", line_width=1.6)
-        self.mag.y_range = DataRange1d(renderers=[*self.mag_lines, self.stage_mag], only_visible=True, range_padding=0.05)
-        self.phase.y_range = DataRange1d(renderers=[*self.phase_lines, self.stage_phase], only_visible=True,
+        # The uploaded measurement (drawn by the measurement view): points, phase when the file has one.
+        self.meas_src = ColumnDataSource(data=dict(f=EMPTY, db=EMPTY, phase=EMPTY), name="bode-measured-src")
+        meas = dict(source=self.meas_src, size=3, color=MEASURED_COLOR, alpha=0.75, visible=False)
+        self.meas_mag = self.mag.scatter("f", "db", name="measured", **meas)
+        self.meas_phase = self.phase.scatter("f", "phase", name="measured", **meas)
+        self.meas_item = LegendItem(label=value(""), renderers=[self.meas_mag], visible=False)
+        tips = [("curve", "$name"), ("f", "@f{0,0.[000]} Hz"), ("gain", "@db{0.0} dB"), ("phase", "@phase{0.0}°")]
+        self.mag.add_tools(HoverTool(renderers=[self.meas_mag], tooltips=tips))
+        # Where the lumped model stops holding (drawn by the markers view): shaded, with a legend entry.
+        self.invalid = [BoxAnnotation(left=hi, fill_color=INVALID_COLOR, fill_alpha=0.18, line_color=None, visible=False,
+                                      name=f"bode-invalid-{k}") for k in ("mag", "phase")]
+        self.mag.add_layout(self.invalid[0])
+        self.phase.add_layout(self.invalid[1])
+        # The legend's swatch: a legend draws a glyph's first row, so one zero-size box far left of any plot.
+        self.invalid_swatch = self.mag.quad(left=[1e-30], right=[1e-30], top=[0.0], bottom=[0.0], fill_color=INVALID_COLOR,
+                                            fill_alpha=0.35, line_color=None)
+        self.invalid_item = LegendItem(label=value(""), renderers=[self.invalid_swatch], visible=False)
+        self.legend.items = [*self.legend.items, self.meas_item, self.invalid_item]
+        self.mag.y_range = DataRange1d(renderers=[*self.mag_lines, self.stage_mag, self.meas_mag], only_visible=True,
+                                       range_padding=0.05)
+        self.phase.y_range = DataRange1d(renderers=[*self.phase_lines, self.stage_phase, self.meas_phase], only_visible=True,
                                          range_padding=0.05)
+        # The read-out of every shown curve at the pointer's frequency, the same from either figure.
+        self.readout = Div(text=f"<div class='ro'>{READOUT_HINT}</div>", name="bode-readout", css_classes=["bode-readout"],
+                           sizing_mode="stretch_width", stylesheets=[READOUT_CSS], margin=(2, 8, 2, 70))
+        move = CustomJS(args=dict(div=self.readout, lines=self.mag_lines, stages=self.stage_mag, stage_src=self.stage_src,
+                                  measured=self.meas_mag), code=READOUT_JS)
+        for fig in (self.mag, self.phase):
+            fig.js_on_event(MouseMove, move)
         stage_tips = [("curve", "@label"), ("f", "$x{0,0.[000]} Hz"), ("value", "$y{0.0}")]
         self.mag.add_tools(HoverTool(renderers=[self.stage_mag], tooltips=stage_tips))
         self.phase.add_tools(HoverTool(renderers=[self.stage_phase], tooltips=stage_tips))
@@ -205,6 +304,7 @@ class BodeView(View):
             fig.xgrid.minor_grid_line_color = "#eeeeee"
         self.drawn_curves: list[Curve] = []
         self._stages_sent = None
+        self._stage_entries = 0
 
     def draw(self, all_curves: list[Curve]) -> None:
         self.drawn_curves = all_curves
@@ -243,20 +343,54 @@ class BodeView(View):
                 self._sent_grid[i] = None
                 ml.visible = pl.visible = False
                 item.visible = False
-        entries = len(curves) + len(stages)
-        ncols = max(1, -(-entries // LEGEND_ROWS))
-        if self.legend.ncols != ncols:
-            self.legend.ncols = ncols
+        self._stage_entries = len(stages)
+        self.fit_legend()
         f = curves[0].freq_hz
         lo, hi = float(f[0]), float(f[-1])
         if (self.x_range.start, self.x_range.end) != (lo, hi):
             self.x_range.update(start=lo, end=hi)
+
+    def fit_legend(self) -> None:
+        """At most LEGEND_ROWS entries per legend column."""
+        entries = sum(1 for item in self.legend_items if item.visible) + self._stage_entries
+        entries += self.meas_item.visible + self.invalid_item.visible
+        ncols = max(1, -(-entries // LEGEND_ROWS))
+        if self.legend.ncols != ncols:
+            self.legend.ncols = ncols
+
+    def show_measurement(self, m, file_name: str) -> None:
+        """The measured tab's file over the model: magnitude, and phase when the file has one."""
+        if m is None:
+            if self.meas_mag.visible or self.meas_item.visible:
+                self.meas_src.data = dict(f=EMPTY, db=EMPTY, phase=EMPTY)
+                self.meas_mag.visible = self.meas_phase.visible = self.meas_item.visible = False
+        else:
+            phase = m.phase_deg if m.has_phase else np.full(m.freq_hz.size, np.nan)
+            self.meas_src.data = dict(f=sent(m.freq_hz), db=sent(20 * np.log10(m.magnitude)), phase=sent(phase))
+            label = f"measured: {file_name or m.label}"
+            label = label if len(label) <= 48 else label[:47] + "…"
+            self.meas_mag.update(visible=True, name=label)
+            self.meas_phase.update(visible=bool(m.has_phase), name=label)
+            self.meas_item.update(label=value(label), visible=True)
+        self.fit_legend()
+
+    def show_validity(self, limit_hz: float, what: str, freq_range: tuple) -> None:
+        """Shade f ≥ ``limit_hz`` when it is inside the plot, with a legend entry naming it."""
+        lo, hi = freq_range
+        shown = math.isfinite(limit_hz) and limit_hz < hi
+        for box in self.invalid:
+            box.update(left=max(limit_hz, lo) if shown else hi, visible=shown)
+        label = f"lumped model not valid above {wording.hz(limit_hz)} ({what})" if shown else ""
+        if self.invalid_item.visible != shown or self.invalid_item.label != value(label):
+            self.invalid_item.update(label=value(label), visible=shown)
+        self.fit_legend()
 
     def panel(self):
         import panel as pn
 
         return pn.Column(pn.pane.Bokeh(self.mag, sizing_mode="stretch_width"),
                          pn.pane.Bokeh(self.phase, sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(self.readout, sizing_mode="stretch_width", css_classes=["bode-readout-pane"]),
                          css_classes=["plot-bode"], sizing_mode="stretch_width")
 
 
@@ -283,11 +417,13 @@ class BodeMarkersView(View):
 
     @staticmethod
     def compute(inp: MarkerInputs):
-        return inp, results.key_numbers(inp.stack, inp.target_db)
+        return inp, results.key_numbers(inp.stack, inp.target_db), stack_validity(inp.stack)
 
     def draw(self, result) -> None:
-        inp, keys = result
+        inp, keys, validity = result
         bode = self.session.views["bode"]
+        what = {"first bending mode of the plate": "plates bend", "first standing wave in the rubber": "rubber resonates"}
+        bode.show_validity(validity.lowest_hz, what.get(validity.lowest.what, validity.lowest.what), inp.freq_range)
         lo, hi = inp.freq_range
         t = inp.target_db
         bode.target_span.location = t
@@ -320,3 +456,22 @@ class BodeMarkersView(View):
             bode.peak_src.data = dict(f=np.array([keys.main_peak_hz]), db=np.array([keys.main_peak_db]))
         else:
             bode.peak_src.data = dict(f=np.empty(0), db=np.empty(0))
+
+
+@register_view
+class BodeMeasurementView(View):
+    """The measured tab's uploaded transmissibility on the Bode view, with its file name."""
+
+    name = "measurement"
+    tab = "design"
+    stage = 1
+    order = 25
+    reads = ("measured.measurement", "measured.file_name")
+
+    @staticmethod
+    def inputs(s):
+        return s.measured.measurement, s.measured.file_name
+
+    def draw(self, inputs) -> None:
+        m, file_name = inputs
+        self.session.views["bode"].show_measurement(m, file_name)

@@ -15,7 +15,7 @@ CARD = dict(sizing_mode="stretch_width", collapsible=False, margin=(6, 6), heade
 def design_layout(views: dict, session):
     peaks = views["peaks"]
     return pn.Column(
-        pn.Card(views["bode"].panel(), title="Bode view: magnitude and phase (Figs. 2, 3, 6); hover for f, dB, phase", **CARD),
+        pn.Card(views["bode"].panel(), title="Bode view: magnitude and phase (Figs. 2, 3, 6); point at it to read every curve", **CARD),
         views["compare"].panel(),  # a card, shown while designs are pinned
         responsive_row(
             pn.Card(views["modes"].table, title="Modes: natural frequencies and damping ratios", **CARD),

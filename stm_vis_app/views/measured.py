@@ -38,8 +38,8 @@ def compute_measured(inputs) -> dict:
     out: dict = {"error": "", "fit": None, "measurement": m}
     index = -1 if stage == -1 else stage - 1
     if index >= stack.n:
-        out["error"] = (f"stage measured = {stage} was refused: expected a stage from 1 to {stack.n} "
-                        "(the design's number of stages), or -1 for the top.")
+        out["error"] = (f"stage measured cannot be {stage}: it takes a stage from 1 to {stack.n} "
+                        "(the design's number of stages), or −1 for the top.")
         index = -1
     freq = MODEL_FREQ_HZ
     if m is not None:
@@ -49,7 +49,7 @@ def compute_measured(inputs) -> dict:
             try:
                 out["fit"] = vc.fit_transmissibility(m, stack, damping=damping, elements=elements, stage=index)
             except (vc.StackValueError, ValueError) as exc:
-                out["error"] = f"The fit was refused: {str(exc)[:300]}"
+                out["error"] = f"The fit could not be made: {str(exc)[:300]}"
     fit = out["fit"]
     out["freq"] = freq
     out["design_db"] = vc.transmissibility_db(stack, freq, index)
@@ -118,6 +118,9 @@ class MeasuredView(View):
         self.uff_upload.param.watch(safe(p, lambda e: e.new is not None and p.load_file(e.new, self.uff_upload.filename, "uff"),
                                          "reading the universal file"), "value")
         self.use.on_click(safe(p, lambda e: self.use_fit(), "using the fitted values"))
+        self.remove = w.Button(label="Remove the measurement", disabled=p.measurement is None,
+                               css_classes=["btn-remove-measurement"], **box)
+        self.remove.on_click(safe(p, lambda e: p.clear_file(), "removing the measurement"))
         self._watcher = p.param.watch(lambda *e: self.message.show(p.error), ["error", "error_count"])
         self._fit = None
         self._build_figures()
@@ -180,6 +183,7 @@ class MeasuredView(View):
         if nominal is not None and np.isfinite(nominal):
             self.nominal.update(location=nominal, visible=True)
         self.use.disabled = fit is None
+        self.remove.disabled = m is None
         self.fit_table.object = self._fit_html(m, fit)
         self.mc_summary.object = self._mc_html(mc, fit is not None)
 
@@ -226,7 +230,7 @@ class MeasuredView(View):
         left = pn.Column(
             label("Measured transmissibility"), pn.pane.HTML("CSV", margin=(0, 8)), self.csv_upload,
             pn.pane.HTML("universal file (dataset 58)", margin=(0, 8)), self.uff_upload,
-            pn.Row(wd["stage"], wd["fit_elements"]), wd["fit_damping"], self.use,
+            pn.Row(wd["stage"], wd["fit_elements"]), wd["fit_damping"], self.use, self.remove,
             label("Robustness (Monte Carlo)"), pn.Row(wd["stiffness_pct"], wd["damping_pct"]),
             pn.Row(wd["distribution"], wd["draws"]), self.message.pane,
             width=330,

@@ -7,6 +7,7 @@ statistics, these check that the tab reads, fits, shows and hands on what it sho
 
 from __future__ import annotations
 
+import json
 import re
 
 import numpy as np
@@ -85,11 +86,13 @@ def test_histogram_holds_every_draw_and_the_probability_is_their_pass_fraction(t
 
 
 @pytest.mark.parametrize("body, words", [
-    (b"\x00\x01\x02binary", ["binary"]),
-    (b"frequency_Hz, magnitude_dB\n10, -3\n5, -4\n20, -6\n", ["line"]),
+    (b"\x00\x01\x02binary", ["binary", "line 1"]),
+    (b"frequency_Hz, magnitude_dB\n10, -3\n5, -4\n20, -6\n", ["increase", "line 3"]),  # non-monotonic
     (b"", ["empty"]),
-    (b"frequency_Hz, magnitude_dB, coherence\n10, -3, -0.5\n20, -6, 0.9\n30, -9, 0.9\n", ["coherence"]),
-])
+    (b"frequency_Hz, magnitude_dB, coherence\n10, -3, -0.5\n20, -6, 0.9\n30, -9, 0.9\n", ["coherence", "line 2"]),
+    (b"frequency_Hz, weight_kg\n1, 2\n2, 3\n", ["unknown column", "line 1", "weight_kg"]),  # wrong columns
+    (b"frequency_Hz, magnitude_dB\n1, 0, 5\n2, 0\n", ["expected 2 values", "line 2"]),  # a row too long
+], ids=["binary", "non-monotonic", "empty", "negative-coherence", "wrong-columns", "ragged-row"])
 def test_bad_files_are_refused_with_the_line_and_keep_the_measurement(tab, measured_csv, body, words):
     p, v, part = tab
     assert part.load_file(measured_csv, "good.csv", "csv")
@@ -107,7 +110,7 @@ def test_an_oversized_file_is_refused_unread(tab):
     from stm_vis_app import limits
 
     assert not part.load_file(b"1" * (limits.MAX_UPLOAD_BYTES + 1), "big.csv", "csv")
-    assert f"at most {limits.MAX_UPLOAD_BYTES} bytes" in part.error
+    assert f"the limit is {limits.MAX_UPLOAD_BYTES} bytes" in part.error
 
 
 def test_settings_are_in_the_link_and_come_back():
@@ -160,3 +163,141 @@ def test_a_universal_file_is_read_through_its_own_upload(tab, tmp_path):
     # a CSV sent to the universal-file upload is refused as one, naming the kind it expected
     assert not part.load_file(b"frequency_Hz, magnitude_dB\n1, 0\n2, 0\n", "x.csv", "uff")
     assert "universal file" in part.error and part.measurement is not None
+
+
+# -- the measurement on the main Bode view ------------------------------------------------------
+
+def test_the_measurement_is_drawn_on_the_main_bode_view_and_cleared_when_removed(tab, measured_csv):
+    p, v, part = tab
+    assert part.load_file(measured_csv, "stack.csv", "csv")
+    p.open_tab("design")  # the Bode view's tab: its measurement view is due now
+    b = p.views["bode"]
+    m = part.measurement
+    np.testing.assert_array_equal(b.meas_src.data["f"], m.freq_hz.astype(np.float32))
+    # float32 on the wire: 7 significant digits (bode.sent)
+    np.testing.assert_allclose(b.meas_src.data["db"], 20 * np.log10(m.magnitude), rtol=1e-6)
+    assert b.meas_mag.visible and b.meas_item.visible and b.meas_item.label.value == "measured: stack.csv"
+    assert not b.meas_phase.visible  # this CSV has no phase column
+    assert b.meas_mag in b.mag.y_range.renderers  # the axis makes room for it
+    p.open_tab("measured")
+    v.remove.clicks += 1  # the tab's "Remove the measurement"
+    assert part.measurement is None and part.file_bytes is None and v.remove.disabled
+    assert len(v.meas_src.data["f"]) == 0
+    p.open_tab("design")
+    assert len(b.meas_src.data["f"]) == 0 and not b.meas_mag.visible and not b.meas_item.visible
+
+
+def test_a_measured_phase_is_drawn_on_the_phase_figure(tab):
+    p, v, part = tab
+    m = vc.simulate_transmissibility_measurement(TRUE, np.logspace(0.5, 2.5, 80), seed=4)
+    rows = ["frequency_Hz, magnitude_dB, phase_deg"]
+    rows += [f"{f:.8g}, {20 * np.log10(a):.8f}, {ph:.6f}" for f, a, ph in zip(m.freq_hz, m.magnitude, m.phase_deg)]
+    assert part.load_file(("\n".join(rows) + "\n").encode(), "with-phase.csv", "csv"), part.error
+    p.open_tab("design")
+    b = p.views["bode"]
+    assert b.meas_phase.visible
+    np.testing.assert_allclose(b.meas_src.data["phase"], part.measurement.phase_deg, atol=1e-4)  # float32 of ±1000°
+
+
+# -- the measurement and its settings in design files and links ---------------------------------
+
+def fitted_state(page):
+    v, part = page.views["measured"], page.state.measured
+    return (part.file_name, part.file_bytes, part.measurement.freq_hz.tolist(), part.measurement.magnitude.tolist(),
+            part.fit_damping, part.fit_elements, part.stage, part.stiffness_pct, part.damping_pct, part.distribution,
+            part.draws, v.fit_table.object, v.mc_summary.object)
+
+
+def test_the_design_file_carries_the_measurement_and_its_settings(tab, measured_csv):
+    p, v, part = tab
+    assert part.load_file(measured_csv, "stack.csv", "csv")
+    assert part.submit(fit_damping="hysteretic", stiffness_pct=7.5, damping_pct=12.0, distribution="uniform", draws=300)
+    saved = persistence.to_json(p.state)
+    before = fitted_state(p)
+    q = Page()
+    try:
+        q.open_tab("measured")
+        assert persistence.load_json(q.state, saved), q.state.design.error
+        assert fitted_state(q) == before  # the same file, settings, fit table and Monte Carlo
+        # and a design saved without a measurement removes the one on the page
+        assert q.state.measured.measurement is not None
+        assert persistence.load_json(q.state, persistence.to_json(Page(build_layout=False).state))
+        assert q.state.measured.measurement is None and q.state.measured.file_bytes is None
+    finally:
+        q.close()
+
+
+def test_an_embedded_measurement_is_bounded_like_an_upload(tab):
+    from stm_vis_app import limits
+
+    p, v, part = tab
+    doc = json.loads(persistence.to_json(p.state))
+    doc["measured"]["file:file_bytes"] = {"name": "big.csv", "text": "1" * (limits.MAX_UPLOAD_BYTES + 1)}
+    persistence.load_json(p.state, json.dumps(doc))
+    assert part.measurement is None
+    assert "big.csv" in p.state.design.error and "could not be read" in p.state.design.error
+    assert f"the limit is {limits.MAX_UPLOAD_BYTES} bytes" in part.error
+
+
+def test_a_file_that_is_not_utf8_is_saved_byte_for_byte():
+    state = Page(build_layout=False).state
+    blob = bytes(range(256))  # no UTF-8 text: base64 in the JSON
+    state.measured.apply({"file_bytes": blob, "file_name": "binary.uff"})
+    saved = json.loads(persistence.to_json(state))["measured"]["file:file_bytes"]
+    assert set(saved) == {"name", "base64"}
+    assert persistence._embedded_file(saved) == blob
+
+
+def small_csv(lines: int) -> bytes:
+    m = vc.simulate_transmissibility_measurement(TRUE, np.logspace(0.3, 3, lines), seed=7)
+    return csv_of(m)
+
+
+def test_a_small_measurement_travels_in_the_link(tab):
+    p, v, part = tab
+    data = small_csv(60)
+    assert part.load_file(data, "small.csv", "csv")
+    assert part.submit(draws=200)
+    query = persistence.query_of(p.state)
+    assert "m_name=small.csv" in query and "m_file=" in query and len(query) < persistence.MAX_QUERY_CHARS
+    q = Page(query=query)
+    try:
+        assert q.state.measured.file_bytes == data and q.state.measured.file_name == "small.csv"
+        np.testing.assert_array_equal(q.state.measured.measurement.freq_hz, part.measurement.freq_hz)
+        assert q.state.measured.draws == 200 and q.state.design.error == ""
+    finally:
+        q.close()
+
+
+def test_a_large_measurement_is_named_in_the_link_and_the_page_says_where_it_is(tab, measured_csv):
+    p, v, part = tab
+    assert part.load_file(measured_csv, "stack.csv", "csv")  # 600 noisy lines: far over a link's room
+    query = persistence.query_of(p.state)
+    assert "m_name=stack.csv" in query and "m_file=" not in query
+    q = Page(query=query)
+    try:
+        assert q.state.measured.measurement is None
+        assert "stack.csv" in q.state.design.error and "design JSON" in q.state.design.error
+    finally:
+        q.close()
+
+
+def test_a_link_cannot_inflate_a_file_beyond_the_upload_limit():
+    import base64
+    import zlib
+
+    from stm_vis_app import limits
+
+    bomb = base64.urlsafe_b64encode(zlib.compress(b"1" * (2 * limits.MAX_UPLOAD_BYTES), 9)).decode().rstrip("=")
+    assert len(bomb) <= persistence.MAX_LINK_FILE_CHARS  # small in the link, twice the limit inflated
+    q = Page(query=f"m_name=bomb.csv&m_file={bomb}")
+    try:
+        assert q.state.measured.measurement is None
+        assert f"a file of at most {limits.MAX_UPLOAD_BYTES} bytes" in q.state.design.error
+    finally:
+        q.close()
+    q = Page(query="m_name=x.csv&m_file=%25%25not-base64")
+    try:
+        assert q.state.measured.measurement is None and "a file saved by this app" in q.state.design.error
+    finally:
+        q.close()

@@ -149,5 +149,7 @@ def test_oversized_design_file_is_refused_before_parsing():
     from stm_vis_app import limits
 
     s = SessionState()
-    assert not persistence.load_json(s, b" " * (3 * limits.MAX_UPLOAD_BYTES + 1), source="File 'big.json'")
-    assert "big.json" in s.design.error and str(3 * limits.MAX_UPLOAD_BYTES) in s.design.error
+    budget = persistence.MAX_DESIGN_FILE_BYTES
+    assert budget == 5 * limits.MAX_UPLOAD_BYTES  # four embedded files at most, one as base64
+    assert not persistence.load_json(s, b" " * (budget + 1), source="File 'big.json'")
+    assert "big.json" in s.design.error and str(budget) in s.design.error
