@@ -269,7 +269,7 @@ class BodeView(View):
         self.stage_phase = self.phase.multi_line("xs", "phase", source=self.stage_src, line_color="color", line_width=1.6)
         # The uploaded measurement (drawn by the measurement view): points, phase when the file has one.
         self.meas_src = ColumnDataSource(data=dict(f=EMPTY, db=EMPTY, phase=EMPTY), name="bode-measured-src")
-        meas = dict(source=self.meas_src, size=3, color=MEASURED_COLOR, alpha=0.75, visible=False)
+        meas = dict(source=self.meas_src, size=2.5, color=MEASURED_COLOR, alpha=0.5, visible=False)
         self.meas_mag = self.mag.scatter("f", "db", name="measured", **meas)
         self.meas_phase = self.phase.scatter("f", "phase", name="measured", **meas)
         self.meas_item = LegendItem(label=value(""), renderers=[self.meas_mag], visible=False)
@@ -380,7 +380,7 @@ class BodeView(View):
         shown = math.isfinite(limit_hz) and limit_hz < hi
         for box in self.invalid:
             box.update(left=max(limit_hz, lo) if shown else hi, visible=shown)
-        label = f"lumped model not valid above {wording.hz(limit_hz)} ({what})" if shown else ""
+        label = f"model not valid > {wording.hz(limit_hz)}: {what}" if shown else ""
         if self.invalid_item.visible != shown or self.invalid_item.label != value(label):
             self.invalid_item.update(label=value(label), visible=shown)
         self.fit_legend()

@@ -22,7 +22,7 @@ def test_the_range_beyond_the_first_plate_mode_is_shaded_with_its_words(page):
     for box in b.invalid:
         assert box.visible and box.left == limit.lowest_hz
     assert b.invalid_item.visible
-    assert b.invalid_item.label.value == "lumped model not valid above 14 kHz (plates bend)"
+    assert b.invalid_item.label.value == "model not valid > 14 kHz: plates bend"
     # heavier plates bend lower: the shade follows the design
     assert page.state.design.submit(mass=0.3)
     assert b.invalid[0].left == pytest.approx(stack_validity(page.state.design.stack).lowest_hz)

@@ -88,6 +88,23 @@ def test_measured_tab_overlays_fits_and_shows_the_histogram(browser, dashboard_s
         assert page.locator(".msg-measured b").count() == 0, "markup from the file name reached the page"
         assert len((bh.source_data(page, "measured-points-src") or {}).get("f")) == 3993  # kept
         page.screenshot(path=str(bh.ARTIFACTS_DIR / "measured-tab-refused.png"))
+
+        # The measurement on the main Bode view, named in its legend; removed, it is gone there too.
+        page.locator(".main-tabs .bk-tab").nth(0).click()
+        overlay = wait_until(lambda: (bh.source_data(page, "bode-measured-src") or {}).get("f"), what="the overlay")
+        assert len(overlay) == 3993
+        legend = page.evaluate("""() => { for (const d of Bokeh.documents) for (const m of d._all_models.values())
+            if (m.type === 'LegendItem' && m.visible && String(m.label && (m.label.value ?? m.label)).startsWith('measured: '))
+              return String(m.label.value ?? m.label); return null; }""")
+        assert legend == f"measured: {EXAMPLE.name}", legend
+        wait_until(lambda: dataset(page).get("busy") == "false", what="idle")
+        bh.wait_for_quiet(page, quiet_ms=300)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / "measured-on-the-bode-view.png"))
+        page.locator(".main-tabs .bk-tab").nth(6).click()
+        page.locator(".btn-remove-measurement button").first.click()
+        wait_until(lambda: not (bh.source_data(page, "measured-points-src") or {}).get("f"), what="the removal")
+        page.locator(".main-tabs .bk-tab").nth(0).click()
+        wait_until(lambda: not (bh.source_data(page, "bode-measured-src") or {}).get("f"), what="the overlay removed")
         assert not console.errors(), console.errors()
     finally:
         ctx.close()
