@@ -58,6 +58,22 @@ class MeasuredInputs(Part):
     #: the measurement read from the file (derived; never set by a user)
     measurement = param.Parameter(None)
 
+    def __init__(self, **params):
+        super().__init__(**params)
+        # Every change of any part snapshots every part (stm_vis_app/session_state.py); reading
+        # param values costs ~8 µs each, so a session that never uses this tab would pay for its
+        # ten values on every change. They are read once per change of this part instead.
+        self._values = None
+        self.param.watch(self._forget_values, list(self.state_names()))  # before the session's own watcher
+
+    def _forget_values(self, *events) -> None:
+        self._values = None
+
+    def values(self) -> dict:
+        if self._values is None:
+            self._values = super().values()
+        return dict(self._values)
+
     def check(self, clean: dict) -> None:
         if "stage" in clean and clean["stage"] == 0:
             raise coerce.InputError("stage measured", 0, "a stage from 1 to n, or −1 for the top")

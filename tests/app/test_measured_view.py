@@ -301,3 +301,18 @@ def test_a_link_cannot_inflate_a_file_beyond_the_upload_limit():
         assert q.state.measured.measurement is None and "a file saved by this app" in q.state.design.error
     finally:
         q.close()
+
+
+def test_the_parts_cached_values_follow_every_change(tab, measured_csv):
+    """MeasuredInputs reads its values once per change of its own (snapshots of every change of
+    any part read them): they must still follow each change."""
+    p, v, part = tab
+    assert part.values()["draws"] == 1000
+    assert part.submit(draws=321)
+    assert part.values()["draws"] == 321 and p.state.snapshot()["measured.draws"] == 321
+    assert part.load_file(measured_csv, "stack.csv", "csv")
+    assert p.state.snapshot()["measured.measurement"] is part.measurement
+    part.clear_file()
+    assert p.state.snapshot()["measured.measurement"] is None
+    part.values()["draws"] = 5  # a copy: the cache cannot be changed from outside
+    assert part.values()["draws"] == 321

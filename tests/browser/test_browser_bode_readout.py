@@ -81,7 +81,7 @@ def test_the_pointer_reads_every_curve_on_both_figures(browser, dashboard_server
                 assert item["db"] == pytest.approx(db_i, abs=1e-3), (f, item)
                 assert item["phase"] == pytest.approx(ph_i, abs=1e-3), (f, item)
                 # And vis_core at f itself: within the linear interpolation's own error between two
-                # grid points 0.2 % apart (2000 points over 5 decades), plus float32 (1e-7 × 300 dB).
+                # grid points 0.6 % apart (2000 points over 5 decades), plus float32 (1e-7 × 300 dB).
                 assert abs(item["db"] - exact) <= interp_err + 1e-3, (f, item, exact)
                 assert f"{item['db']:.2f} dB" in item["text"]
         bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
