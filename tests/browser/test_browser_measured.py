@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 
 from stm_vis_testkit import browser as bh
+from tests.browser.test_browser_bode_readout import readout
 from stm_vis_testkit.env import REPO
 
 pytestmark = pytest.mark.browser
@@ -99,6 +101,15 @@ def test_measured_tab_overlays_fits_and_shows_the_histogram(browser, dashboard_s
         assert legend == f"measured: {EXAMPLE.name}", legend
         wait_until(lambda: dataset(page).get("busy") == "false", what="idle")
         bh.wait_for_quiet(page, quiet_ms=300)
+        # The read-out names the measurement and reads it at the pointer like any curve.
+        mag = page.locator(".plot-bode-mag").first.bounding_box()
+        page.mouse.move(mag["x"] + 0.55 * mag["width"], mag["y"] + 0.5 * mag["height"], steps=4)
+        r = readout(page)
+        item = next(i for i in r["items"] if i["label"] == f"measured: {EXAMPLE.name}")
+        data = bh.source_data(page, "bode-measured-src")
+        f, db = np.asarray(data["f"], dtype=float), np.asarray(data["db"], dtype=float)
+        # linear in log f between the two measured lines around the pointer, as the page does
+        assert item["db"] == pytest.approx(float(np.interp(np.log10(r["f"]), np.log10(f), db)), abs=1e-3), (r["f"], item)
         page.screenshot(path=str(bh.ARTIFACTS_DIR / "measured-on-the-bode-view.png"))
         page.locator(".main-tabs .bk-tab").nth(6).click()
         page.locator(".btn-remove-measurement button").first.click()
