@@ -21,7 +21,6 @@ import numpy as np
 from bokeh.core.properties import value
 from bokeh.events import MouseMove
 from bokeh.models import (
-    BoxAnnotation,
     ColumnDataSource,
     CrosshairTool,
     CustomJS,
@@ -276,14 +275,12 @@ class BodeView(View):
         tips = [("curve", "$name"), ("f", "@f{0,0.[000]} Hz"), ("gain", "@db{0.0} dB"), ("phase", "@phase{0.0}°")]
         self.mag.add_tools(HoverTool(renderers=[self.meas_mag], tooltips=tips))
         # Where the lumped model stops holding (drawn by the markers view): shaded, with a legend entry.
-        self.invalid = [BoxAnnotation(left=hi, fill_color=INVALID_COLOR, fill_alpha=0.18, line_color=None, visible=False,
-                                      name=f"bode-invalid-{k}") for k in ("mag", "phase")]
-        self.mag.add_layout(self.invalid[0])
-        self.phase.add_layout(self.invalid[1])
-        # The legend's swatch: a legend draws a glyph's first row, so one zero-size box far left of any plot.
-        self.invalid_swatch = self.mag.quad(left=[1e-30], right=[1e-30], top=[0.0], bottom=[0.0], fill_color=INVALID_COLOR,
-                                            fill_alpha=0.35, line_color=None)
-        self.invalid_item = LegendItem(label=value(""), renderers=[self.invalid_swatch], visible=False)
+        # A canvas strip under the curves (a BoxAnnotation is a page element, which reaches past a
+        # phone's edge when open-ended).
+        self.invalid_src = ColumnDataSource(data=dict(x0=[], x1=[]), name="bode-invalid-src")
+        self.invalid = [fig.vstrip(x0="x0", x1="x1", source=self.invalid_src, fill_color=INVALID_COLOR, fill_alpha=0.2,
+                                   line_color=None, level="underlay") for fig in (self.mag, self.phase)]
+        self.invalid_item = LegendItem(label=value(""), renderers=[self.invalid[0]], visible=False)
         self.legend.items = [*self.legend.items, self.meas_item, self.invalid_item]
         self.mag.y_range = DataRange1d(renderers=[*self.mag_lines, self.stage_mag, self.meas_mag], only_visible=True,
                                        range_padding=0.05)
@@ -378,8 +375,9 @@ class BodeView(View):
         """Shade f ≥ ``limit_hz`` when it is inside the plot, with a legend entry naming it."""
         lo, hi = freq_range
         shown = math.isfinite(limit_hz) and limit_hz < hi
-        for box in self.invalid:
-            box.update(left=max(limit_hz, lo) if shown else hi, visible=shown)
+        strip = dict(x0=[max(limit_hz, lo)], x1=[hi]) if shown else dict(x0=[], x1=[])
+        if dict(self.invalid_src.data) != strip:
+            self.invalid_src.data = strip
         label = f"model not valid > {wording.hz(limit_hz)}: {what}" if shown else ""
         if self.invalid_item.visible != shown or self.invalid_item.label != value(label):
             self.invalid_item.update(label=value(label), visible=shown)

@@ -19,18 +19,17 @@ def test_the_range_beyond_the_first_plate_mode_is_shaded_with_its_words(page):
     assert page.state.view.submit(freq_range=(1.0, 1e5))
     b = page.views["bode"]
     limit = stack_validity(page.state.design.stack)
-    for box in b.invalid:
-        assert box.visible and box.left == limit.lowest_hz
+    assert b.invalid_src.data == {"x0": [limit.lowest_hz], "x1": [1e5]}  # drawn on both figures
     assert b.invalid_item.visible
     assert b.invalid_item.label.value == "model not valid > 14 kHz: plates bend"
     # heavier plates bend lower: the shade follows the design
     assert page.state.design.submit(mass=0.3)
-    assert b.invalid[0].left == pytest.approx(stack_validity(page.state.design.stack).lowest_hz)
-    assert b.invalid[0].left < limit.lowest_hz
+    assert b.invalid_src.data["x0"][0] == pytest.approx(stack_validity(page.state.design.stack).lowest_hz)
+    assert b.invalid_src.data["x0"][0] < limit.lowest_hz
 
 
 def test_nothing_is_shaded_when_the_plot_ends_below_the_limit(page):
     assert page.state.view.submit(freq_range=(1.0, 1e3))
     b = page.views["bode"]
-    assert not any(box.visible for box in b.invalid) and not b.invalid_item.visible
+    assert b.invalid_src.data == {"x0": [], "x1": []} and not b.invalid_item.visible
     assert b.legend.ncols == 1

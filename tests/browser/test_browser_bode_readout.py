@@ -99,12 +99,8 @@ def test_the_pointer_reads_every_curve_on_both_figures(browser, dashboard_server
         assert not [s for s in sent if "ModelChanged" in str(s)], sent[:3]
         # The shaded range: from the first bending mode of the assumed plates to the plot's end.
         limit = stack_validity(STACK).lowest_hz
-        shades = page.evaluate("""() => { const out = [];
-            for (const d of Bokeh.documents) for (const m of d._all_models.values())
-              if (m.name && m.name.startsWith('bode-invalid-')) out.push([m.name, m.left, m.visible]);
-            return out; }""")
-        assert sorted(shades) == [["bode-invalid-mag", pytest.approx(limit), True],
-                                  ["bode-invalid-phase", pytest.approx(limit), True]], shades
+        shade = bh.source_data(page, "bode-invalid-src")
+        assert shade["x0"] == [pytest.approx(limit)] and shade["x1"] == [FREQ[1]], shade
         assert not console.errors(), console.errors()
     finally:
         ctx.close()
