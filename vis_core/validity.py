@@ -28,6 +28,7 @@ import math
 
 from .chain import ChainValidity
 from .element import SpringDamper, ValidityLimit, _standing_wave
+from .errors import StackValueError
 from .plate_modes import first_flexural_mode
 from .solids import as_solid
 from .stack import Stack
@@ -36,36 +37,50 @@ from .stack import Stack
 DEFAULT_DIAMETER_TO_THICKNESS = 10.0
 
 
-def plate_validity(mass_kg: float, *, plate_material="stainless_304",
-                   diameter_to_thickness: float = DEFAULT_DIAMETER_TO_THICKNESS, label: str = "plate") -> ValidityLimit:
+def plate_validity(
+    mass_kg: float,
+    *,
+    plate_material="stainless_304",
+    diameter_to_thickness: float = DEFAULT_DIAMETER_TO_THICKNESS,
+    label: str = "plate",
+) -> ValidityLimit:
     """First flexural mode of a free disc of mass ``mass_kg`` [kg] with the given proportions."""
     solid = as_solid(plate_material)
     ratio = float(diameter_to_thickness)
     if not (math.isfinite(ratio) and 1.0 < ratio <= 1000.0):
-        from .errors import StackValueError
-
         raise StackValueError("diameter_to_thickness", diameter_to_thickness, "a number from 1 to 1000")
+    if solid.youngs_modulus_pa is None:
+        raise StackValueError("plate_material", plate_material, "a solid with a Young's modulus (not an elastomer)")
     rho = solid.density_kg_m3
     h = (4.0 * mass_kg / (math.pi * rho * ratio**2)) ** (1.0 / 3.0)
-    mode = first_flexural_mode(solid.youngs_modulus_pa, solid.poisson_ratio, rho, h, diameter_m=ratio * h,
-                               support="free")
+    mode = first_flexural_mode(
+        solid.youngs_modulus_pa, solid.poisson_ratio, rho, h, diameter_m=ratio * h, support="free"
+    )
     return ValidityLimit(
-        mode.frequency_hz, label, "first bending mode of the plate",
+        mode.frequency_hz,
+        label,
+        "first bending mode of the plate",
         f"free {solid.name} disc of {mass_kg:.4g} kg, diameter {ratio:g} × thickness (assumed): "
-        f"h = {h * 1e3:.3g} mm, D = {ratio * h * 1e3:.3g} mm; Kirchhoff plate, Leissa (1969)")
+        f"h = {h * 1e3:.3g} mm, D = {ratio * h * 1e3:.3g} mm; Kirchhoff plate, Leissa (1969)",
+    )
 
 
 def rubber_validity(label: str = "rubber") -> ValidityLimit:
     """First standing wave of an element made of the paper's viton rings (any number in parallel)."""
     ring = SpringDamper.viton_oliva1992()
     (limit,) = _standing_wave(label, ring.stiffness, ring.element_mass_kg, "first standing wave in the rubber")
-    return ValidityLimit(limit.frequency_hz, label, limit.what,
-                         f"{limit.formula}; the paper's viton rings (K = 8.12e4 N/m, {ring.element_mass_kg * 1e6:.3g} mg "
-                         "each, assumed), as many in parallel as make K")
+    return ValidityLimit(
+        limit.frequency_hz,
+        label,
+        limit.what,
+        f"{limit.formula}; the paper's viton rings (K = 8.12e4 N/m, {ring.element_mass_kg * 1e6:.3g} mg "
+        "each, assumed), as many in parallel as make K",
+    )
 
 
-def stack_validity(stack: Stack, *, plate_material="stainless_304",
-                   diameter_to_thickness: float = DEFAULT_DIAMETER_TO_THICKNESS) -> ChainValidity:
+def stack_validity(
+    stack: Stack, *, plate_material="stainless_304", diameter_to_thickness: float = DEFAULT_DIAMETER_TO_THICKNESS
+) -> ChainValidity:
     """Every plate's first bending mode and the rubber's standing wave, lowest first.
 
     Parameters
@@ -81,6 +96,14 @@ def stack_validity(stack: Stack, *, plate_material="stainless_304",
     -------
     ChainValidity
         ``lowest_hz`` [Hz] is where the lumped model stops holding.
+
+    Examples
+    --------
+    >>> import vis_core as vc
+    >>> from vis_core.validity import stack_validity
+    >>> v = stack_validity(vc.Stack.uniform(6, 0.03, 8.1e4, 5.0))
+    >>> round(v.lowest_hz), v.lowest.label, v.lowest.what
+    (14012, 'plates 1–6', 'first bending mode of the plate')
     """
     limits = [rubber_validity()]
     for mass in sorted(set(float(m) for m in stack.masses)):
@@ -88,7 +111,10 @@ def stack_validity(stack: Stack, *, plate_material="stainless_304",
         contiguous = len(stages) > 2 and stages[-1] - stages[0] == len(stages) - 1
         names = f"{stages[0]}–{stages[-1]}" if contiguous else ", ".join(map(str, stages))
         label = f"plate{'s' if len(stages) > 1 else ''} {names}"
-        limits.append(plate_validity(mass, plate_material=plate_material, diameter_to_thickness=diameter_to_thickness,
-                                     label=label))
+        limits.append(
+            plate_validity(
+                mass, plate_material=plate_material, diameter_to_thickness=diameter_to_thickness, label=label
+            )
+        )
     limits.sort(key=lambda v: v.frequency_hz)
     return ChainValidity(tuple(limits), limits[0].frequency_hz, limits[0])

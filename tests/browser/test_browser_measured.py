@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from stm_vis_testkit import browser as bh
-from tests.browser.test_browser_bode_readout import readout
 from stm_vis_testkit.env import REPO
+from tests.browser.test_browser_bode_readout import readout
 
 pytestmark = pytest.mark.browser
 
