@@ -58,6 +58,8 @@ MAX_DESIGN_FILE_BYTES = 5 * limits.MAX_UPLOAD_BYTES
 @functools.lru_cache(maxsize=16)
 def link_file_token(data: bytes) -> str | None:
     """The link's text of a measured file (zlib, base64url without padding), or None when too long."""
+    if len(data) > 16 * MAX_LINK_FILE_CHARS:  # measured numbers never compress 16×: not worth compressing
+        return None
     token = base64.urlsafe_b64encode(zlib.compress(data, 9)).decode("ascii").rstrip("=")
     return token if len(token) <= MAX_LINK_FILE_CHARS else None
 
