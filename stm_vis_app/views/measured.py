@@ -20,6 +20,7 @@ from bokeh.models import ColumnDataSource, Span
 from bokeh.plotting import figure
 
 import vis_core as vc
+from stm_vis_app import a11y
 from stm_vis_app.bindings import close_all, field_binding
 from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
 from stm_vis_app.safety import safe
@@ -91,8 +92,10 @@ class MeasuredView(View):
         w = pn.widgets
         box = dict(sizing_mode="stretch_width", margin=(2, 8))
         half = dict(width=145, margin=(2, 8))
-        self.csv_upload = w.FileInput(accept=".csv,.txt,text/csv", css_classes=["upload-transmissibility-csv"], **box)
-        self.uff_upload = w.FileInput(accept=".uff,.unv,.txt", css_classes=["upload-transmissibility-uff"], **box)
+        self.csv_upload = w.FileInput(accept=".csv,.txt,text/csv", css_classes=["upload-transmissibility-csv"], **box,
+                                      **a11y.hidden_label("upload a measured transmissibility (CSV)"))
+        self.uff_upload = w.FileInput(accept=".uff,.unv,.txt", css_classes=["upload-transmissibility-uff"], **box,
+                                      **a11y.hidden_label("upload a measured transmissibility (universal file, dataset 58)"))
         self.widgets = {
             "stage": w.IntInput(label="stage measured (-1 top)", value=p.stage, css_classes=["ctl-measured-stage"], **half),
             "fit_elements": w.Select(label="fitted constants", options={"one K, C/η for all": "shared", "per element": "each"},
