@@ -6,7 +6,7 @@ compressed by x_i = W_i / K_i (vis_core.chain_statics of the stack as a chain; g
 The model of the paper (Eqs. 4–7) takes K as constant, which holds for small strains only: with
 the rubber's unloaded height h the strain x_i/h is checked against a linear-range limit of
 15 % static compressive strain (vis_core.elastomer.DEFAULT_STRAIN_LIMIT), a common design limit
-for rubber compression mounts; for example Sorbothane Inc.'s guide "How to choose the correct
+for rubber compression mounts; for example Sorbothane Inc.'s design note "How to choose the correct
 Sorbothane durometer and shape" (sorbothane.com) recommends at most 20 % of the free height for
 shape factors up to 1 and 10 % from 1 to 1.6. Without h the check says it needs the geometry.
 """
