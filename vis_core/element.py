@@ -395,116 +395,35 @@ def _as_elements(name: str, elements) -> tuple:
     return items
 
 
-@dataclass(frozen=True, eq=False)
-class Parallel(IsolationElement):
-    """Elements side by side between the same two masses: z = Σ z_i, K = Σ K_i.
+class _Combination(IsolationElement):
+    """What :class:`Parallel` and :class:`Series` share: a tuple of elements and a label.
 
-    A spring with an eddy-current damper, three pads under one plate, four air legs. The
-    static load is shared in proportion to static stiffness (the two ends move together).
+    Subclasses set ``_joiner`` (how :meth:`describe` joins the parts) and implement how the
+    static load reaches each part (:meth:`_part_loads`, in N, one per element) and the
+    combined deflection (:meth:`_deflection`).
     """
 
-    elements: tuple
-    label: str = "in parallel"
-
-    kind: ClassVar[str] = "parallel"
+    _joiner: ClassVar[str] = ", "
 
     def __post_init__(self):
         object.__setattr__(self, "elements", _as_elements("elements", self.elements))
-        object.__setattr__(self, "label", _label(self.label, "in parallel"))
+        object.__setattr__(self, "label", _label(self.label, f"in {self.kind}"))
 
-    def _dynamic_stiffness(self, omega, load_n):
-        shares = self._shares(load_n)
-        return sum(e._dynamic_stiffness(omega, load_n * s) for e, s in zip(self.elements, shares))
+    def _part_loads(self, load_n: float) -> list:
+        raise NotImplementedError
 
-    def _shares(self, load_n: float) -> list:
-        ks = [e.static_stiffness(0.0) for e in self.elements]
-        total = sum(ks)
-        if total <= 0:  # only load-dependent parts (air springs): share equally
-            return [1.0 / len(ks)] * len(ks)
-        return [k / total for k in ks]
-
-    def static_stiffness(self, load_n: float = 0.0) -> float:
-        return float(sum(e.static_stiffness(load_n * s) for e, s in zip(self.elements, self._shares(load_n))))
+    def _deflection(self, load_n: float, parts: list) -> float:
+        raise NotImplementedError
 
     @property
     def mass_kg(self) -> float:
         return float(sum(e.mass_kg for e in self.elements))
 
-    @property
-    def height_m(self) -> float:
-        return float(max(e.height_m for e in self.elements))
-
     def statics(self, load_n: float) -> ElementStatics:
         load = _v.nonnegative_scalar("load_n", load_n)
-        parts = [e.statics(load * s) for e, s in zip(self.elements, self._shares(load))]
+        parts = [e.statics(part) for e, part in zip(self.elements, self._part_loads(load))]
         worst = max(parts, key=lambda p: -1.0 if math.isnan(p.utilisation) else p.utilisation)
-        k = self.static_stiffness(load)
-        deflection = load / k if k > 0 else math.inf
-        return ElementStatics(
-            label=self.label,
-            kind=self.kind,
-            load_n=load,
-            static_stiffness_n_per_m=k,
-            deflection_m=deflection,
-            free_height_m=self.height_m,
-            loaded_height_m=self.height_m - deflection,
-            limit=worst.limit and f"{worst.label}: {worst.limit}",
-            utilisation=worst.utilisation,
-            within_limit=all(p.within_limit for p in parts),
-            limit_source=worst.limit_source,
-            note="; ".join(p.message() for p in parts),
-        )
-
-    def validity_limits(self, load_n: float = 0.0):
-        return tuple(v for e, s in zip(self.elements, self._shares(load_n)) for v in e.validity_limits(load_n * s))
-
-    def to_dict(self) -> dict:
-        return {"kind": self.kind, "label": self.label, "elements": [e.to_dict() for e in self.elements]}
-
-    def describe(self) -> str:
-        return f"{self.label}: " + " ∥ ".join(e.describe() for e in self.elements)
-
-
-@dataclass(frozen=True, eq=False)
-class Series(IsolationElement):
-    """Elements stacked with no mass between them: 1/z = Σ 1/z_i, each carries the whole load.
-
-    A chain joins two consecutive elements this way (e.g. a pad under an air leg). Their own
-    masses are lumped with the chain's neighbouring masses like any element's.
-    """
-
-    elements: tuple
-    label: str = "in series"
-
-    kind: ClassVar[str] = "series"
-
-    def __post_init__(self):
-        object.__setattr__(self, "elements", _as_elements("elements", self.elements))
-        object.__setattr__(self, "label", _label(self.label, "in series"))
-
-    def _dynamic_stiffness(self, omega, load_n):
-        inv = sum(1.0 / e._dynamic_stiffness(omega, load_n) for e in self.elements)
-        return 1.0 / inv
-
-    def static_stiffness(self, load_n: float = 0.0) -> float:
-        ks = [e.static_stiffness(load_n) for e in self.elements]
-        if any(k <= 0 for k in ks):
-            return 0.0
-        return float(1.0 / sum(1.0 / k for k in ks))
-
-    @property
-    def mass_kg(self) -> float:
-        return float(sum(e.mass_kg for e in self.elements))
-
-    @property
-    def height_m(self) -> float:
-        return float(sum(e.height_m for e in self.elements))
-
-    def statics(self, load_n: float) -> ElementStatics:
-        load = _v.nonnegative_scalar("load_n", load_n)
-        parts = [e.statics(load) for e in self.elements]
-        worst = max(parts, key=lambda p: -1.0 if math.isnan(p.utilisation) else p.utilisation)
-        deflection = float(sum(p.deflection_m for p in parts))
+        deflection = self._deflection(load, parts)
         return ElementStatics(
             label=self.label,
             kind=self.kind,
@@ -521,10 +440,84 @@ class Series(IsolationElement):
         )
 
     def validity_limits(self, load_n: float = 0.0):
-        return tuple(v for e in self.elements for v in e.validity_limits(load_n))
+        return tuple(v for e, part in zip(self.elements, self._part_loads(load_n)) for v in e.validity_limits(part))
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "label": self.label, "elements": [e.to_dict() for e in self.elements]}
 
     def describe(self) -> str:
-        return f"{self.label}: " + " + ".join(e.describe() for e in self.elements)
+        return f"{self.label}: " + self._joiner.join(e.describe() for e in self.elements)
+
+
+@dataclass(frozen=True, eq=False)
+class Parallel(_Combination):
+    """Elements side by side between the same two masses: z = Σ z_i, K = Σ K_i.
+
+    A spring with an eddy-current damper, three pads under one plate, four air legs. The
+    static load is shared in proportion to static stiffness (the two ends move together).
+    """
+
+    elements: tuple
+    label: str = "in parallel"
+
+    kind: ClassVar[str] = "parallel"
+    _joiner: ClassVar[str] = " ∥ "
+
+    def _dynamic_stiffness(self, omega, load_n):
+        return sum(e._dynamic_stiffness(omega, part) for e, part in zip(self.elements, self._part_loads(load_n)))
+
+    def _shares(self, load_n: float) -> list:
+        ks = [e.static_stiffness(0.0) for e in self.elements]
+        total = sum(ks)
+        if total <= 0:  # only load-dependent parts (air springs): share equally
+            return [1.0 / len(ks)] * len(ks)
+        return [k / total for k in ks]
+
+    def _part_loads(self, load_n: float) -> list:
+        return [load_n * s for s in self._shares(load_n)]
+
+    def _deflection(self, load_n: float, parts: list) -> float:
+        k = self.static_stiffness(load_n)
+        return load_n / k if k > 0 else math.inf
+
+    def static_stiffness(self, load_n: float = 0.0) -> float:
+        return float(sum(e.static_stiffness(part) for e, part in zip(self.elements, self._part_loads(load_n))))
+
+    @property
+    def height_m(self) -> float:
+        return float(max(e.height_m for e in self.elements))
+
+
+@dataclass(frozen=True, eq=False)
+class Series(_Combination):
+    """Elements stacked with no mass between them: 1/z = Σ 1/z_i, each carries the whole load.
+
+    A chain joins two consecutive elements this way (e.g. a pad under an air leg). Their own
+    masses are lumped with the chain's neighbouring masses like any element's.
+    """
+
+    elements: tuple
+    label: str = "in series"
+
+    kind: ClassVar[str] = "series"
+    _joiner: ClassVar[str] = " + "
+
+    def _dynamic_stiffness(self, omega, load_n):
+        inv = sum(1.0 / e._dynamic_stiffness(omega, load_n) for e in self.elements)
+        return 1.0 / inv
+
+    def _part_loads(self, load_n: float) -> list:
+        return [load_n] * len(self.elements)
+
+    def _deflection(self, load_n: float, parts: list) -> float:
+        return float(sum(p.deflection_m for p in parts))
+
+    def static_stiffness(self, load_n: float = 0.0) -> float:
+        ks = [e.static_stiffness(load_n) for e in self.elements]
+        if any(k <= 0 for k in ks):
+            return 0.0
+        return float(1.0 / sum(1.0 / k for k in ks))
+
+    @property
+    def height_m(self) -> float:
+        return float(sum(e.height_m for e in self.elements))
