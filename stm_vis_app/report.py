@@ -40,7 +40,7 @@ from stm_vis_app import persistence, results, wording
 from stm_vis_app.session_state import Reads, SessionState
 from stm_vis_app.views import registry
 from stm_vis_app.views.bode import BodeView, _style, bode_inputs, curves_of
-from stm_vis_app.views.budget import BudgetView, budget_inputs, compute_budget, fmt_hz, fmt_len
+from stm_vis_app.views.budget import BudgetView, budget_inputs, cards_html, compute_budget, fmt_hz, verdict_cards
 from stm_vis_app.views.compare import CSS as COMPARE_CSS
 from stm_vis_app.views.compare import CompareView, compare_html, compare_inputs, compare_table
 from stm_vis_app.views.keys import CSS as KEYS_CSS
@@ -248,17 +248,9 @@ def paper_html(state) -> str:
 
 
 def budget_html(r) -> str:
-    b, need, inp = r.budget, r.need, r.inputs
+    b, inp = r.budget, r.inputs
     ok = bool(b.passes)
-    cards = [
-        ("gap rms", fmt_len(b.gap_rms)), ("target", f"{inp.target_pm:g} pm"), ("margin", f"{b.margin_db:+.1f} dB"),
-        (f"floor rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.floor_rms)),
-        (f"stack-top rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.top_rms)),
-        ("most gap noise at", fmt_hz(b.dominant_frequency_hz)),
-        (f"lowest head f0 for {inp.target_pm:g} pm (Q {inp.head_q:g})", fmt_hz(need.f0_min_hz)),
-    ]
-    card_html = "".join(f'<div class="card"><div class="lbl">{esc(k)}</div><div class="val">{esc(v)}</div></div>'
-                        for k, v in cards)
+    card_html = cards_html(verdict_cards(r))
     note = f'<p class="note">⚠ {esc(r.note)}</p>' if r.note else ""
     return (f'<div class="verdict" data-passes="{str(ok).lower()}"><div class="big {"pass" if ok else "fail"}">'
             f'{"PASSES" if ok else "FAILS"}</div>{card_html}</div>'

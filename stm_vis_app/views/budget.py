@@ -79,6 +79,26 @@ def fmt_hz(x: float) -> str:
     return wording.hz(x)
 
 
+def cards_html(cards) -> str:
+    """Label–value cards of a verdict (the budget's, the instrument's and the report's), escaped."""
+    return "".join(f"<div class='card'><div class='lbl'>{esc(k)}</div><div class='val'>{esc(v)}</div></div>"
+                   for k, v in cards)
+
+
+def verdict_cards(r) -> list:
+    """The budget verdict's (label, value) cards for a :class:`BudgetResult`: one list for the
+    Floor-to-tip tab and the report, so that both show the same numbers."""
+    b, need, inp = r.budget, r.need, r.inputs
+    band = f"{b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz"
+    return [
+        ("gap rms", fmt_len(b.gap_rms)), ("target", f"{inp.target_pm:g} pm"), ("margin", f"{b.margin_db:+.1f} dB"),
+        (f"floor rms, {band}", fmt_len(b.floor_rms)),
+        (f"stack-top rms, {band}", fmt_len(b.top_rms)),
+        ("most gap noise at", fmt_hz(b.dominant_frequency_hz)),
+        (f"lowest head f0 for {inp.target_pm:g} pm (Q {inp.head_q:g})", fmt_hz(need.f0_min_hz)),
+    ]
+
+
 # --------------------------------------------------------------------------------------
 # What the view draws (pure, memoised)
 # --------------------------------------------------------------------------------------
@@ -370,7 +390,7 @@ class BudgetView(View):
         self._render_fig6(r)
 
     def _render_verdict(self, r: BudgetResult) -> None:
-        b, need, note, inp = r.budget, r.need, r.note, r.inputs
+        b, note, inp = r.budget, r.note, r.inputs
         floor = inp.floor
         ok = b.passes
         word = "PASSES" if ok else "FAILS"
@@ -380,15 +400,7 @@ class BudgetView(View):
                   f"C = {st.dampings[0]:.3g} N·s/m, η = {st.loss_factors[0]:.3g}" if st.is_uniform else
                   f"n = {st.n} (per stage), masses {', '.join(f'{m:g}' for m in st.masses)} kg, "
                   f"K = {st.stiffnesses[0]:.4g} N/m, C = {st.dampings[0]:.3g} N·s/m")
-        cards = [
-            ("gap rms", fmt_len(b.gap_rms)), ("target", f"{inp.target_pm:g} pm"), ("margin", f"{b.margin_db:+.1f} dB"),
-            (f"floor rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.floor_rms)),
-            (f"stack-top rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.top_rms)),
-            ("most gap noise at", fmt_hz(b.dominant_frequency_hz)),
-            (f"lowest head f0 for {inp.target_pm:g} pm (Q {inp.head_q:g})", fmt_hz(need.f0_min_hz)),
-        ]
-        card_html = "".join(f"<div class='card'><div class='lbl'>{esc(k)}</div><div class='val'>{esc(v)}</div></div>"
-                            for k, v in cards)
+        card_html = cards_html(verdict_cards(r))
         warn = f"<div class='note'>⚠ {esc(note)}</div>" if note else ""
         self.verdict.object = (
             f"<div class='ftt' data-passes='{str(ok).lower()}' data-gap-pm='{b.gap_rms * 1e12:.6g}' "

@@ -44,7 +44,7 @@ from stm_vis_app.instrument_inputs import (
     scan_value,
 )
 from stm_vis_app.safety import safe
-from stm_vis_app.views.budget import CSS, esc, fmt_hz, fmt_len, label
+from stm_vis_app.views.budget import CSS, cards_html, esc, fmt_hz, fmt_len, label
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 
@@ -521,8 +521,7 @@ class InstrumentView(View):
         cards += [("target", f"{inp.target_pm:g} pm"),
                   (f"floor rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.floor_rms_m)),
                   (f"chain-top rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.top_rms_m))]
-        card_html = "".join(f"<div class='card'><div class='lbl'>{esc(k)}</div><div class='val'>{esc(v)}</div></div>"
-                            for k, v in cards)
+        card_html = cards_html(cards)
         fv = b.validity_limit_hz
         validity = (f"Lumped model trusted below <b>{fmt_hz(fv)}</b> ({esc(b.validity_limit_what)}): "
                     f"{b.untrusted_share_loop_off:.1%} of the feedback-off gap rms² comes from above it (shaded)."
