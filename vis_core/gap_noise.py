@@ -45,12 +45,12 @@ from .errors import DataFileError, StackValueError
 from .spectrum_file import (
     _NUMBER,
     DEFAULT_MAX_BYTES,
-    MAX_NOTES,
     _decode,
     _detect_delimiter,
     _inert,
     _parse_number,
     _split,
+    data_lines,
 )
 
 #: ħ [J·s] and the electron mass [kg] (CODATA 2018, exact ħ from the SI definition of h).
@@ -123,6 +123,19 @@ class MeasuredGapNoise:
         return float(band_rms(self.freq_hz, self.gap_psd, band_hz))
 
 
+def _meta_comment(body: str, meta: dict, lineno: int) -> None:
+    """``# unit: …`` and ``# label: …`` in a comment line (several may share a line, split by ';')."""
+    for part in body.split(";"):
+        key, sep, value = part.partition(":")
+        key = key.strip().lower()
+        if sep and key in ("unit", "units"):
+            if "unit" in meta and meta["unit"][1] != "caller" and _unit(meta["unit"][0])[1] != _unit(value)[1]:
+                raise DataFileError(f"unit given twice: {meta['unit'][0]!r} and {_inert(value)[:40]!r}", line=lineno)
+            meta.setdefault("unit", (value.strip(), f"line {lineno}"))
+        elif sep and key == "label":
+            meta.setdefault("label", (_inert(value.strip()), f"line {lineno}"))
+
+
 def read_gap_noise(
     data,
     *,
@@ -172,26 +185,7 @@ def read_gap_noise(
     delimiter: str | None = ""
     value_col = "value"
     header = False
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line:
-            continue
-        if line.startswith("#"):
-            body = line[1:].strip()
-            if len(notes) < MAX_NOTES:
-                notes.append(_inert(body))
-            for part in body.split(";"):
-                key, sep, value = part.partition(":")
-                key = key.strip().lower()
-                if sep and key in ("unit", "units"):
-                    if "unit" in meta and meta["unit"][1] != "caller" and _unit(meta["unit"][0])[1] != _unit(value)[1]:
-                        raise DataFileError(
-                            f"unit given twice: {meta['unit'][0]!r} and {_inert(value)[:40]!r}", line=lineno
-                        )
-                    meta.setdefault("unit", (value.strip(), f"line {lineno}"))
-                elif sep and key == "label":
-                    meta.setdefault("label", (_inert(value.strip()), f"line {lineno}"))
-            continue
+    for lineno, line in data_lines(text, notes, lambda body, at: _meta_comment(body, meta, at)):
         if delimiter == "":
             delimiter = _detect_delimiter(line)
         cells = _split(line, delimiter)

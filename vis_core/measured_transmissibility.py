@@ -61,6 +61,7 @@ from .spectrum_file import (
     _inert,
     _parse_number,
     _split,
+    data_lines,
 )
 from .stack import Stack
 from .transmissibility import _check_stack, frequency_response
@@ -329,16 +330,7 @@ def read_transmissibility_csv(
     delimiter: str | None = None
     columns: dict[str, list[float]] = {}
     lines: list[int] = []
-    for lineno, raw_line in enumerate(text.splitlines(), start=1):
-        line = raw_line.strip()
-        if not line:
-            continue
-        if line.startswith("#"):
-            body = line[1:].strip()
-            if len(notes) < MAX_NOTES:
-                notes.append(_inert(body))
-            _meta_comment(body, meta, lineno)
-            continue
+    for lineno, line in data_lines(text, notes, lambda body, at: _meta_comment(body, meta, at)):
         if not kinds:
             delimiter = _detect_delimiter(line)
             cells = _split(line, delimiter)

@@ -260,6 +260,28 @@ def _parse_column_name(name: str, meta: dict, line: int):
     meta.setdefault("unit_candidate", (candidates[-1], f"column name, line {line}", line))
 
 
+def data_lines(text: str, notes: list, on_comment):
+    """The non-blank, non-comment lines of a text file, as (line number, stripped line).
+
+    One loop for every CSV reader (floor spectra, measured transmissibility, gap noise): a line
+    longer than :data:`MAX_LINE_CHARS` is refused with its number; a ``#`` comment is kept,
+    inert, in ``notes`` (at most :data:`MAX_NOTES`) and handed to ``on_comment(body, line)``.
+    """
+    for lineno, raw_line in enumerate(text.splitlines(), start=1):
+        if len(raw_line) > MAX_LINE_CHARS:
+            raise DataFileError(f"line too long: {len(raw_line)} characters, the limit is {MAX_LINE_CHARS}", line=lineno)
+        line = raw_line.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            body = line[1:].strip()
+            if len(notes) < MAX_NOTES:
+                notes.append(_inert(body))
+            on_comment(body, lineno)
+            continue
+        yield lineno, line
+
+
 def _parse_number(cell: str, line: int, column: str) -> float:
     if not _NUMBER.fullmatch(cell):
         shown = _inert(cell)[:40]
@@ -336,20 +358,7 @@ def read_floor_spectrum(
     values: list[float] = []
     lines: list[int] = []
     first_data_line = None
-    for lineno, raw_line in enumerate(text.splitlines(), start=1):
-        if len(raw_line) > MAX_LINE_CHARS:
-            raise DataFileError(
-                f"line too long: {len(raw_line)} characters, the limit is {MAX_LINE_CHARS}", line=lineno
-            )
-        line = raw_line.strip()
-        if not line:
-            continue
-        if line.startswith("#"):
-            body = line[1:].strip()
-            if len(notes) < MAX_NOTES:
-                notes.append(_inert(body))
-            _parse_meta_comment(body, meta, lineno)
-            continue
+    for lineno, line in data_lines(text, notes, lambda body, at: _parse_meta_comment(body, meta, at)):
         if delimiter == "":
             delimiter = _detect_delimiter(line)
         cells = _split(line, delimiter)

@@ -47,6 +47,8 @@ def test_unit_from_column_name():
     ("# unit: m^2/Hz\nfrequency_Hz, z, extra\n1, 1, 1\n", {}, 2, "expected 2 columns"),
     ("", {}, None, "empty"),
     (b"\x00\x00", {}, 1, "binary"),
+    # a line is bounded before it is split (vis_core.spectrum_file.MAX_LINE_CHARS = 1000)
+    ("# unit: m^2/Hz\nfrequency_Hz, z\n1, 1\n2, " + "1" * 1500 + "\n", {}, 4, "line too long"),
 ])
 def test_bad_files(text, kwargs, line, words):
     with pytest.raises(DataFileError) as err:

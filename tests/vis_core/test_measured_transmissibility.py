@@ -83,6 +83,8 @@ BAD = [
     ("control character", "frequency_Hz, magnitude_dB\n1, 2\x07\n", 2, "binary"),
     ("not UTF-8", b"frequency_Hz, magnitude_dB\n1, \xff\n", 2, "UTF-8"),
     ("bad averages", "# averages: many\n" + H + "1, 0, 0.9\n2, 0, 0.9\n", 1, "averages"),
+    # a line is bounded before it is split (vis_core.spectrum_file.MAX_LINE_CHARS = 1000)
+    ("line too long", H + "1, 0, 0.9\n2, 0, " + "9" * 1200 + "\n", 3, "line too long"),
 ]
 
 
