@@ -19,7 +19,7 @@ import html
 
 import numpy as np
 import panel as pn
-from bokeh.models import ColumnDataSource
+from bokeh.models import ColumnDataSource, Label
 from bokeh.plotting import figure
 
 from stm_vis_app import a11y
@@ -119,11 +119,23 @@ class RubberView(View):
         self.ring_fig.line("t", "upper", source=self.ring_env_src, line_color="#c2185b", line_width=2, legend_label="fit envelope")
         self.ring_fig.line("t", "lower", source=self.ring_env_src, line_color="#c2185b", line_width=2)
         self.ring_fig.scatter("t", "a", source=self.ring_peaks_src, size=6, color="#ff7f0e", legend_label="cycle amplitudes")
-        for fig in (self.load_fig, self.ring_fig):
+        # until a file is read, a plot says what it waits for instead of a legend of nothing
+        self.placeholders = {}
+        for fig, what in ((self.load_fig, "No force–deflection file yet:\nchoose one on the left\n(columns force_N, deflection_mm)."),
+                          (self.ring_fig, "No ring-down record yet:\nchoose one on the left\n(columns time_s, displacement_um).")):
             fig.toolbar.logo = None
             fig.legend.label_text_font_size = "9pt"
             fig.legend.location = "top_left" if fig is self.load_fig else "top_right"
+            fig.legend.visible = False
+            note = Label(x=12, y=12, x_units="screen", y_units="screen", text=what, text_font_size="9.5pt",
+                         text_color="#57606a", name="rubber-placeholder")
+            fig.add_layout(note)
+            self.placeholders[fig] = note
         self._drawn_fits = (None, None)
+
+    def _show_data(self, fig, has_data: bool) -> None:
+        fig.legend.visible = has_data
+        self.placeholders[fig].visible = not has_data
 
     def draw(self, _inputs) -> None:
         r = self.part
@@ -132,6 +144,8 @@ class RubberView(View):
         k, fit = r.stiffness_fit, r.ringdown_fit
         if (k, fit) != self._drawn_fits:
             self._drawn_fits = (k, fit)
+            self._show_data(self.load_fig, k is not None)
+            self._show_data(self.ring_fig, fit is not None)
             if k is not None:
                 t = r.load_table
                 d_mm = t.y * 1e3

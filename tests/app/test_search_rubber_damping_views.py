@@ -296,8 +296,13 @@ def rubber_tab(page):
 
 def test_stiffness_from_upload_and_fit_line(page):
     v, r = rubber_tab(page)
+    # before any file, the plots say what they wait for, with no legend of empty series
+    for fig in (v.load_fig, v.ring_fig):
+        assert not fig.legend[0].visible and v.placeholders[fig].visible and "No " in v.placeholders[fig].text
     body, force, defl = load_csv(noise=2e-5)
     assert r.load_file(body, "ring.csv")
+    assert v.load_fig.legend[0].visible and not v.placeholders[v.load_fig].visible
+    assert v.placeholders[v.ring_fig].visible  # the ring-down still waits for its file
     # independent least squares of the noisy deflection on the exact loads: δ = δ0 + F/K
     d_slope, d0 = np.polyfit(force, defl, 1)
     k = 1.0 / d_slope
