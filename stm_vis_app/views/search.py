@@ -271,7 +271,7 @@ class SearchView(View):
             "plate_max_kg": w.FloatInput(label="plate max [kg]", value=s.plate_max_kg, css_classes=["ctl-search-plate-max"], **half),
             "n_plate_masses": w.IntInput(label="plate masses tried", value=s.n_plate_masses,
                                          css_classes=["ctl-search-n-masses"], **half),
-            "requirement": w.RadioButtonGroup(options={"attenuation at f": "attenuation", "gap noise on a floor": "gap noise"},
+            "requirement": w.RadioButtonGroup(options={"attenuation at f": "attenuation", "gap noise (floor)": "gap noise"},
                                               value=s.requirement, css_classes=["ctl-search-requirement"], color="primary",
                                               variant="outline", **box),
             "attenuation_db": w.FloatInput(label="attenuation ≥ [dB]", value=s.attenuation_db, css_classes=["ctl-search-att-db"],
@@ -316,7 +316,7 @@ class SearchView(View):
         self.fig = figure(name="search-fig", height=440, x_axis_type="log", y_axis_type="log", sizing_mode="stretch_width",
                           tools="pan,wheel_zoom,box_zoom,reset,save,tap", x_axis_label=x_label_for(None),
                           y_axis_label="total mass (plates + head) [kg]", min_border_left=70, min_border_right=16)
-        self.fig.title.text = "Trade-off: every design tried (n stages × plate mass)"
+        self.fig.title.text = "Every design tried (n stages × plate mass)"
         for axis in (self.fig.xaxis[0], self.fig.yaxis[0]):  # plain numbers, ticks set per result (log_ticks)
             axis.ticker = FixedTicker(**log_ticks(np.array([0.01, 10.0])))
             axis.formatter = NumeralTickFormatter(format="0,0.[000]")
@@ -349,13 +349,14 @@ class SearchView(View):
         status_keys = [self.fig.scatter([math.nan], [math.nan], color=c, size=6, alpha=0.75)
                        for c in (PASS_COLOR, FAIL_COLOR, INFEASIBLE_COLOR)]
         status_items = [LegendItem(label=g, renderers=[r]) for g, r in zip(("passes", "fails", "too heavy"), status_keys)]
-        status_items.append(LegendItem(label="lightest passing", renderers=[best]))
         self.req_item = LegendItem(label="requirement", renderers=[req])
-        status_items.append(self.req_item)
+        # two short rows, so that a row fits the plot's width on a 1024 px screen
+        mark_items = [LegendItem(label="lightest passing", renderers=[best]), self.req_item]
         self.rubber_keys = [self.fig.scatter([math.nan], [math.nan], marker=m, size=8, color="#57606a") for m in RUBBER_MARKERS]
         self.rubber_items = [LegendItem(label=f"rubber {i + 1}", renderers=[r], visible=False)
                              for i, r in enumerate(self.rubber_keys)]
-        for legend in (Legend(items=status_items), Legend(items=self.rubber_items, name="search-rubber-legend")):
+        for legend in (Legend(items=status_items), Legend(items=mark_items),
+                       Legend(items=self.rubber_items, name="search-rubber-legend")):
             legend.orientation = "horizontal"
             legend.label_text_font_size = "9pt"
             legend.margin = 2
