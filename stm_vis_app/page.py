@@ -18,10 +18,16 @@ from stm_vis_app.session_state import SessionState
 from stm_vis_app.views import registry
 from stm_vis_app.views.export import ExportView
 from stm_vis_app.views.messages import MessagesView
-from stm_vis_app.views import status
+from stm_vis_app.views import status, surface3d
 from stm_vis_app.views.status import StatusView
 
 log = logging.getLogger("stm_vis.app")
+
+#: Once the first page is drawn, the browser fetches and runs plotly.js (the 3D surface's 3.5 MB
+#: library) while the server builds the rest of the first tab, instead of after it.
+PLOTLY_EARLY_JS = surface3d.LOAD_PLOTLY_JS + """
+requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(() => loadPlotly(url).catch(() => {}), 0)));
+"""
 
 
 def session_doc():
@@ -45,6 +51,8 @@ class Page:
         self.views: dict[str, registry.View] = {}
         self.tab_specs = registry.tabs()
         self._holders: dict[str, pn.Column] = {}
+        #: tab id -> its views that the first page goes without (built by after_first_paint)
+        self._later: dict[str, list[str]] = {}
         self.tabs = None
         self.messages = MessagesView(self)
         self.status = StatusView(self)
@@ -52,7 +60,7 @@ class Page:
         for cls in registry.views_of_tab(None):
             self._add(cls)
         self.scheduler.active_tab = self.state.page.tab
-        self._build_tab("design")
+        self._build_tab("design", first_paint=doc is not None)
         self.root = layout.build(self) if build_layout else None
         if self.state.page.tab != "design":
             self._build_tab(self.state.page.tab)
@@ -65,6 +73,7 @@ class Page:
         self.scheduler.set_active_tab(self.state.page.tab)  # without a server: draws everything now
         if doc is not None:
             self.scheduler.run_now(max_stage=0)  # the first page carries the Bode view; the rest follows onload
+            self.status.render()
 
     # -- views and tabs ------------------------------------------------------------------------------
     def _add(self, cls) -> None:
@@ -80,17 +89,47 @@ class Page:
     def _tab_index(self, tab_id: str) -> int:
         return [t.id for t in self.tab_specs].index(tab_id)
 
-    def _build_tab(self, tab_id: str) -> None:
-        """Build a tab's views and content (once: when it is first opened)."""
+    def _build_tab(self, tab_id: str, *, first_paint: bool = False) -> None:
+        """Build a tab's views and content (once: when it is first opened). For the first paint
+        of a served page, only its stage-0 views and its ``layout``: its ``later`` part waits
+        for :meth:`after_first_paint`."""
         holder = self.tab_holder(tab_id)
         if holder.objects:
             return
         tab = next(t for t in self.tab_specs if t.id == tab_id)
+        first_paint = first_paint and tab.later is not None
         for cls in registry.views_of_tab(tab_id):
-            if cls.name not in self.views:
+            if cls.name not in self.views and (not first_paint or cls.stage == 0):
                 self._add(cls)
         if tab.layout is not None:
-            holder.objects = [tab.layout({n: v for n, v in self.views.items()}, self)]
+            holder.objects = [tab.layout(dict(self.views), self)]
+        if first_paint:
+            self._later[tab_id] = [cls.name for cls in registry.views_of_tab(tab_id) if cls.name not in self.views]
+        elif tab.later is not None:
+            self._finish_tab(tab)
+
+    def _finish_tab(self, tab: registry.Tab) -> None:
+        """Build the rest of a tab's views and append its ``later`` part to its layout's column."""
+        for cls in registry.views_of_tab(tab.id):
+            if cls.name not in self.views:
+                self._add(cls)
+        self.tab_holder(tab.id).objects[0].extend(tab.later(dict(self.views), self))
+
+    @property
+    def pending_views(self) -> list[str]:
+        """Views of the open tab that the first page went without and that are not built yet."""
+        return list(self._later.get(self.state.page.tab, ()))
+
+    def after_first_paint(self) -> None:
+        """The browser rendered the first page (Panel's onload): build what it went without (in
+        one message), then let the scheduler bring every due view up to date."""
+        with self.scheduler.held():
+            while self._later:
+                tab_id, _names = self._later.popitem()
+                self._finish_tab(next(t for t in self.tab_specs if t.id == tab_id))
+            self.scheduler.set_active_tab(self.state.page.tab)  # the views just built are due and stale
+            self.status.render()
+        self.scheduler.start()
 
     def _on_tab_widget(self, event) -> None:
         tab_id = self.tab_specs[int(event.new)].id
@@ -170,10 +209,11 @@ def serve_page():
             for extra in layout.extra_roots(page):
                 _servable(extra, doc)
         doc.js_on_event("document_ready", CustomJS(code=status.SKELETON_JS))
+        doc.js_on_event("document_ready", CustomJS(args=dict(url=surface3d.PLOTLY_JS), code=PLOTLY_EARLY_JS))
         doc.on_event("connection_lost", page.connection_lost)  # searches stop when the tab goes
         pn.state.on_session_destroyed(page.close)
         pn.state.on_session_destroyed(memory.on_session_destroyed)  # give the closed session's memory back
-        pn.state.onload(page.scheduler.start)
+        pn.state.onload(page.after_first_paint)  # the rest of the first tab, then every view's data
     else:
         page = Page(query=query)
         page.root.servable(title="stm-vis")

@@ -1,5 +1,9 @@
 """The first tab, "Stack design": the Bode view, the modes, the static sag, the 3D surface beside
-the map, the peak trend beside its fits, and the paper's Eq. 8 beside ours."""
+the map, the peak trend beside its fits, and the paper's Eq. 8 beside ours.
+
+The Bode view is the tab's :func:`design_layout`; everything below it is :func:`design_later`,
+which a served page builds after its first paint (stm_vis_app/page.py), so the first page is the
+sidebar, the key strip and the Bode view alone."""
 
 from __future__ import annotations
 
@@ -13,9 +17,17 @@ CARD = dict(sizing_mode="stretch_width", collapsible=False, margin=(6, 6), heade
 
 
 def design_layout(views: dict, session):
-    peaks = views["peaks"]
+    """The tab's column as the first page shows it: the Bode view (its only stage-0 view)."""
     return pn.Column(
         pn.Card(views["bode"].panel(), title="Bode view: magnitude and phase (Figs. 2, 3, 6); point at it to read every curve", **CARD),
+        sizing_mode="stretch_width",
+    )
+
+
+def design_later(views: dict, session) -> list:
+    """What follows the Bode view in the tab's column (built after the first paint)."""
+    peaks = views["peaks"]
+    return [
         views["compare"].panel(),  # a card, shown while designs are pinned
         responsive_row(
             pn.Card(views["modes"].table, title="Modes: natural frequencies and damping ratios", **CARD),
@@ -32,8 +44,7 @@ def design_layout(views: dict, session):
         ),
         pn.Card(peaks.paper_pane, title="Eq. 8: the paper's fits vs ours, for the paper's Fig. 5 design (n = 6, M = 0.03 kg)",
                 **CARD),
-        sizing_mode="stretch_width",
-    )
+    ]
 
 
-register_tab(Tab("design", "Stack design", order=0, parts=(SagInputs,), layout=design_layout))
+register_tab(Tab("design", "Stack design", order=0, parts=(SagInputs,), layout=design_layout, later=design_later))

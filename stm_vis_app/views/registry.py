@@ -16,7 +16,8 @@ draws the inputs directly), ``draw(result)`` (data only, on the loop, under one 
 with the other views of its stage) and ``panel()`` (its piece of the page).
 
 A **tab** is ``register_tab(Tab(...))``: its id, title, order, the state parts it adds (their
-fields go into links and the design JSON) and a ``layout(views)`` that arranges its views.
+fields go into links and the design JSON) and a ``layout(views)`` that arranges its views; a
+``later(views)`` holds what the first paint can do without (stm_vis_app/page.py).
 
 Adding a view is one class in a module under ``stm_vis_app/views/``; adding a tab with inputs
 is one ``register_tab`` call and a ``Part`` class. Modules in this package are imported by
@@ -76,6 +77,10 @@ class Tab:
     parts: tuple[type[Part], ...] = ()
     #: layout(views: {name: View}, session) -> a Panel viewable for the tab's content
     layout: Callable[[dict, Any], Any] | None = None
+    #: later(views, session) -> more objects appended to ``layout``'s column: on a served page
+    #: they (and the tab's views of stage > 0) are built after the page's first paint, so the
+    #: first page carries only the stage-0 views that ``layout`` shows; without a server, at once
+    later: Callable[[dict, Any], list] | None = None
     css_class: str = ""
     extra: dict = field(default_factory=dict)
 

@@ -81,11 +81,15 @@ class StatusView:
     def values(self) -> dict:
         sch = self.session.scheduler
         views = {name: slot.drawn_revision for name, slot in sch.slots.items()}
+        # views of the open tab that the first page went without: not built, so nothing drawn
+        pending = getattr(self.session, "pending_views", ())
+        views.update(dict.fromkeys(pending, -1))
         search = self.session.views.get("search")
-        return dict(revision=sch.revision, complete=sch.complete, views=views, errors=self.session.state.error_count,
-                    tab=sch.active_tab or "design", search_state=getattr(search, "run_state", "idle"),
-                    search_runs=getattr(search, "runs", 0), seq=sch.seq_sent, ack=sch.seq_asked,
-                    busy=sch.busy or getattr(search, "run_state", "") == "running")
+        return dict(revision=sch.revision, complete=-1 if pending else sch.complete, views=views,
+                    errors=self.session.state.error_count, tab=sch.active_tab or "design",
+                    search_state=getattr(search, "run_state", "idle"), search_runs=getattr(search, "runs", 0),
+                    seq=sch.seq_sent, ack=sch.seq_asked,
+                    busy=sch.busy or bool(pending) or getattr(search, "run_state", "") == "running")
 
     def render(self) -> None:
         values = self.values()

@@ -55,6 +55,25 @@ def log_ticks(grid: np.ndarray) -> dict:
     return {"tickvals": [math.log10(v) for v in vals], "ticktext": [_fmt(v) for v in vals]}
 
 
+#: plotly.js is loaded once per page: by the page as soon as its first view is drawn
+#: (stm_vis_app/page.py), or by this component, whichever asks first; both share one promise.
+LOAD_PLOTLY_JS = """
+function loadPlotly(url) {
+  if (window.Plotly) return Promise.resolve(window.Plotly);
+  if (!window.__stmPlotly) {
+    window.__stmPlotly = new Promise((resolve, reject) => {
+      const s = document.createElement('script');
+      s.src = new URL(url, document.baseURI).href;
+      s.onload = () => resolve(window.Plotly);
+      s.onerror = reject;
+      document.head.appendChild(s);
+    });
+  }
+  return window.__stmPlotly;
+}
+"""
+
+
 class Surface3D(pn.custom.JSComponent):
     x = param.Array(default=np.zeros(0, dtype=np.float32), doc="log10 K [N/m]")
     y = param.Array(default=np.zeros(0, dtype=np.float32), doc="log10 f [Hz]")
@@ -67,21 +86,7 @@ class Surface3D(pn.custom.JSComponent):
     yticks = param.Dict({})
     plotly_url = param.String(PLOTLY_JS)
 
-    _esm = """
-    let plotly = null;
-    function loadPlotly(url) {
-      if (window.Plotly) return Promise.resolve(window.Plotly);
-      if (!plotly) {
-        plotly = new Promise((resolve, reject) => {
-          const s = document.createElement('script');
-          s.src = new URL(url, document.baseURI).href;
-          s.onload = () => resolve(window.Plotly);
-          s.onerror = reject;
-          document.head.appendChild(s);
-        });
-      }
-      return plotly;
-    }
+    _esm = LOAD_PLOTLY_JS + """
     const LAYOUT = {
       uirevision: 'stm-vis-surface', margin: {l: 10, r: 0, t: 0, b: 0}, autosize: true,
       scene: {
