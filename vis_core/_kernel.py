@@ -387,8 +387,40 @@ def top_log_derivative(masses: ArrayLike, z: Stiffness, dz: Stiffness, omega: Ar
     so Re of the result is d ln|T|/dω, zero at every extremum of |T|: the main-peak search
     solves for its root (d|T|²/dω = 2|T|² Re(d ln T/dω)).
     """
+    return _log_derivatives(masses, z, dz, omega, second=False)[0]
+
+
+class LogDerivatives(NamedTuple):
+    """The top stage's d ln T/dω and d² ln T/dω² (T = X_{n−1}/Y0), each of shape (..., nf).
+
+    first : d ln T/dω [s/rad]; Re is d ln|T|/dω.
+    second : d² ln T/dω² [s²/rad²].
+    """
+
+    first: ComplexArray
+    second: ComplexArray
+
+
+def top_log_derivatives(masses: ArrayLike, z: Stiffness, dz: Stiffness, omega: ArrayLike) -> LogDerivatives:
+    """d ln T/dω and d² ln T/dω² of the top stage T = X_{n−1}/Y0 (:class:`LogDerivatives`).
+
+    For elements whose z is affine in ω (z_i'' = 0, as the paper's K(1 + jη) + jωC);
+    ``dz`` as in :func:`top_log_derivative`. Differentiating its recursion once more, with
+    q_i' = (a_i' r_i − z_i' q_i)/D_i = −r_i':
+
+        d² ln r_i/dω² = −(z_i'/z_i)² − D_i''/D_i + (D_i'/D_i)²,    D_i'' = a_i'',
+        a_{n−1}'' = −2 M_{n−1},    a_{i−1}'' = −2 M_{i−1} + a_i'' r_i² − 2 (a_i' r_i − z_i' q_i)²/D_i.
+
+    Both come from one pass of the recursion: Newton's method on the slope (the main-peak
+    search) needs the slope and its derivative at every step.
+    """
+    return LogDerivatives(*_log_derivatives(masses, z, dz, omega, second=True))
+
+
+def _log_derivatives(masses, z, dz, omega, second: bool) -> tuple:
     g = _Grid(masses, z, omega, extra=dz)
     out = g.empty(complex)
+    out2 = g.empty(complex)  # filled only for ``second``
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for rs, cs in g.blocks():
             m, zb, dzb, w = g.masses(rs), g.z(rs, cs), g.dz(rs, cs), g.omega(rs, cs)
@@ -398,17 +430,28 @@ def top_log_derivative(masses: ArrayLike, z: Stiffness, dz: Stiffness, omega: Ar
             w2 = w * w
             a = -m[:, n - 1 : n] * w2
             da = -2.0 * m[:, n - 1 : n] * w
-            acc = None
+            d2a = -2.0 * m[:, n - 1 : n] + 0j
+            acc = acc2 = None
             for i in range(n - 1, -1, -1):
                 zi = zb[:, 0 if same else i, :]
                 dzi = dzb[:, 0 if same_d else i, :]
                 inv = 1.0 / (zi + a)
                 r, q = zi * inv, a * inv
-                term = dzi / zi - (dzi + da) * inv
+                dd = (dzi + da) * inv  # D_i'/D_i
+                dlz = dzi / zi
+                term = dlz - dd
                 acc = term if acc is None else acc + term
+                if second:
+                    term2 = dd * dd - dlz * dlz - d2a * inv
+                    acc2 = term2 if acc2 is None else acc2 + term2
                 if i:
+                    if second:
+                        s = da * r - dzi * q
+                        d2a = -2.0 * m[:, i - 1 : i] + d2a * r * r - 2.0 * s * s * inv
                     da = -2.0 * m[:, i - 1 : i] * w + dzi * q * q + da * r * r
                     a = zi * q - m[:, i - 1 : i] * w2
             assert acc is not None
             out[rs, cs] = acc
-    return g.shaped(out)
+            if acc2 is not None:
+                out2[rs, cs] = acc2
+    return g.shaped(out), (g.shaped(out2) if second else None)

@@ -10,14 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import elementwise
 
 from . import _kernel
 from . import validation as _v
 from .constants import PEAK_PROMINENCE_DB, TWO_PI
 from .errors import StackValueError
 from .stack import Stack
-from .transmissibility import _check_stack, element_terms, element_terms_derivative, top_stage_db_grid
+from .transmissibility import _check_stack, top_stage_db_grid
 
 
 def surface_db(stack: Stack, stiffness, freq_hz) -> np.ndarray:
@@ -85,109 +84,220 @@ _PEAK_SPAN_LOW = 1.0 / 30.0
 _PEAK_SPAN_LOW_WIDE = 1e-4
 _PEAK_SPAN_HIGH = 3.0
 _PEAK_POINTS_PER_DECADE = 200
+#: Grid points per row counted against MAX_GRID_POINTS: the widened grid has at most
+#: about 1600 (1100 for six equal stages, 1600 for MAX_STAGES = 200).
+_PEAK_GRID_BOUND = 2000
 #: Fallback refinement (rows whose bracket does not hold one clean sign change of the
 #: slope): golden section on dB; 0.618^45 of the two-step bracket (0.023 in ln f) is
 #: 9e-12 in ln f, but on a flat maximum dB is known only to ~1e-16 relative, so this
 #: path locates f to ~1e-8 relative. The slope root (the normal path) reaches ~1e-13.
 _GOLDEN_ITERATIONS = 45
+#: The slope root: Newton's method on s(f) = d ln|T|/d ln f with its analytic derivative,
+#: kept inside the grid's bracket by bisection. A row is done when its last step moved f
+#: by at most this much, relative: the iteration converges quadratically, so the error
+#: left after such a step is of order (step)² times the slope's relative curvature, far
+#: below float64 rounding; what is left is the rounding of s at its root (≲ 1e-15 on
+#: the tested designs).
+_NEWTON_RTOL = 1e-14
+#: Newton steps allowed per row: from the best grid sample the designs tested need 3–6;
+#: a bisection step halves the bracket, so 60 reach any float64 resolution, and a row
+#: that still has not converged falls back to golden section.
+_NEWTON_MAX_STEPS = 60
+#: A Newton step this small (relative) that does not halve |s| shows s at its rounding
+#: floor. After such a step, Newton's quadratic convergence multiplies |s| by about
+#: step/(2·width), width ≈ ζ the peak's relative width: 5e-6 for ζ = 1e-2, 0.05 for
+#: ζ = 1e-6; a lighter peak starts from its natural frequency, within ~ζ² of its maximum,
+#: deep inside that regime. A flat maximum's floor (s rounded to ~1e-15 where
+#: ds/d ln f ≈ 1e-6) is a band of ~1e-9 in f: far below this step.
+_NEWTON_FLOOR_STEP = 1e-7
 
 
-def _top_db_points(stack: Stack, freq_hz: np.ndarray, stiffness: np.ndarray | None) -> np.ndarray:
-    """dB of the top stage at arbitrary (broadcast) points; ``stiffness`` overrides every K_i."""
-    f = np.asarray(freq_hz, dtype=float)
-    shape = f.shape if stiffness is None else np.broadcast_shapes(f.shape, np.shape(stiffness))
-    omega = TWO_PI * np.broadcast_to(f, shape).reshape(-1, 1)  # one point per kernel row
-    k = None if stiffness is None else np.broadcast_to(stiffness, shape).reshape(-1)
-    return _kernel.top_db(stack.masses, element_terms(stack, omega, k), omega).reshape(shape)
+def _point_terms(stack: Stack, omega: np.ndarray, k: np.ndarray | None, c: np.ndarray | None) -> tuple:
+    """z = K(1 + jη) + jωC as kernel terms at ω (shape (P, nf): nf frequencies for each of P
+    kernel rows), and dz/dω = jC; ``k`` and ``c`` (shape (P,)), where given, replace every
+    element's K and C in their row.
 
-
-def _log_slope(stack: Stack, freq_hz: np.ndarray, stiffness: np.ndarray | None) -> np.ndarray:
-    """d ln|X_n/Y0| / d ln f at each point (same broadcasting as :func:`_top_db_points`).
-
-    ω·Re(d ln T/dω) from the kernel's analytic derivative of the continued fraction:
-    zero exactly where d|T|²/df is, positive below a maximum and negative above it.
+    Returns ((K(1 + jη), jωC), jC) with a stage axis of length 1 when every element is alike.
     """
+    eta = stack.loss_factors
+    alike = bool(np.all(eta == eta[0]))
+    alike &= c is not None or bool(np.all(stack.dampings == stack.dampings[0]))
+    alike &= k is not None or bool(np.all(stack.stiffnesses == stack.stiffnesses[0]))
+    s = slice(0, 1) if alike else slice(None)
+    kk = stack.stiffnesses[s][None, :] if k is None else k[:, None]
+    cc = stack.dampings[s][None, :] if c is None else c[:, None]
+    k_term = (kk * (1.0 + 1j * eta[s]))[:, :, None]
+    dz = (1j * cc)[:, :, None]
+    return (k_term, dz * omega[:, None, :]), dz
+
+
+def _top_db_rows(stack: Stack, freq_hz: np.ndarray, k: np.ndarray | None, c: np.ndarray | None) -> np.ndarray:
+    """dB of the top stage on a grid, shape (R, m): row r at frequencies ``freq_hz[r]`` [Hz] (shape
+    (R, m), or (1, m) for one design) with every K_i = k[r] and C_i = c[r] where those are given.
+
+    The layout of :func:`_point_terms` with a frequency axis: K(1 + jη) is one value per row,
+    so only jωC is as large as the grid.
+    """
+    omega = TWO_PI * freq_hz
+    terms, _ = _point_terms(stack, omega, k, c)
+    return _kernel.top_db(stack.masses, terms, omega)
+
+
+def _flat_points(freq_hz, k, c):
+    """Broadcast (f, K, C) to one flat list of points: ω (P, 1), K (P,) or None, C (P,) or None, shape."""
     f = np.asarray(freq_hz, dtype=float)
-    shape = f.shape if stiffness is None else np.broadcast_shapes(f.shape, np.shape(stiffness))
+    shape = np.broadcast_shapes(f.shape, *(np.shape(x) for x in (k, c) if x is not None))
     omega = TWO_PI * np.broadcast_to(f, shape).reshape(-1, 1)
-    k = None if stiffness is None else np.broadcast_to(stiffness, shape).reshape(-1)
-    terms = element_terms(stack, omega, k)
-    dz = element_terms_derivative(stack, k)
-    d = _kernel.top_log_derivative(stack.masses, terms, dz, omega)
-    return (omega * d.real).reshape(shape)
+    flat = [None if x is None else np.broadcast_to(x, shape).reshape(-1) for x in (k, c)]
+    return omega, flat[0], flat[1], shape
 
 
-def _coarse_search(stack, modes_hz, scale, k, rel_low):
-    """Coarse grid per row: the bracket around each row's maximum, its index, and the lowest
-    dB between DC (0 dB) and it (the base of its prominence)."""
+def _top_db_points(stack: Stack, freq_hz, k: np.ndarray | None, c: np.ndarray | None = None) -> np.ndarray:
+    """dB of the top stage at arbitrary (broadcast) points; ``k``/``c`` override every K_i/C_i."""
+    omega, kf, cf, shape = _flat_points(freq_hz, k, c)
+    terms, _ = _point_terms(stack, omega, kf, cf)
+    return _kernel.top_db(stack.masses, terms, omega).reshape(shape)
+
+
+def _log_slope(
+    stack: Stack, freq_hz, k: np.ndarray | None, c: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """s = d ln|X_n/Y0| / d ln f and ds/d ln f at each point (broadcast as :func:`_top_db_points`).
+
+    From the kernel's analytic derivatives of the continued fraction, in one pass:
+    s = ω·Re(d ln T/dω) is zero exactly where d|T|²/df is, positive below a maximum and
+    negative above it; ds/d ln ω = s + ω²·Re(d² ln T/dω²).
+    """
+    omega, kf, cf, shape = _flat_points(freq_hz, k, c)
+    terms, dz = _point_terms(stack, omega, kf, cf)
+    d = _kernel.top_log_derivatives(stack.masses, terms, dz, omega)
+    w = omega[:, 0]
+    s = w * d.first[:, 0].real
+    return s.reshape(shape), (s + w * w * d.second[:, 0].real).reshape(shape)
+
+
+def _coarse_search(stack, modes_hz, scale, k, c, rel_low):
+    """Coarse grid per row: the bracket around each row's maximum, its index, the lowest
+    dB between DC (0 dB) and it (the base of its prominence), the best sample and its dB."""
     lo, hi = modes_hz[0] * rel_low, modes_hz[-1] * _PEAK_SPAN_HIGH
     points = int(np.ceil(np.log10(hi / lo) * _PEAK_POINTS_PER_DECADE)) + 1
     base = np.concatenate([np.logspace(np.log10(lo), np.log10(hi), points), modes_hz])
     grid = np.sort(base)[None, :] * scale
-    db = _top_db_points(stack, grid, None if k is None else k[:, None])
+    db = _top_db_rows(stack, grid, k, c)
     rows = np.arange(grid.shape[0])
     size = grid.shape[1]
     i = np.argmax(db, axis=1)
     ic = np.clip(i, 1, size - 2)
     left = np.where(np.arange(size)[None, :] < i[:, None], db, np.inf).min(axis=1)
-    return grid[rows, ic - 1], grid[rows, ic + 1], i, size, np.minimum(0.0, left), db[rows, i]
+    return grid[rows, ic - 1], grid[rows, ic + 1], i, size, np.minimum(0.0, left), grid[rows, ic], db[rows, i]
 
 
-def _golden(stack: Stack, a: np.ndarray, b: np.ndarray, k: np.ndarray | None) -> np.ndarray:
+def _golden(stack: Stack, a: np.ndarray, b: np.ndarray, k: np.ndarray | None, c: np.ndarray | None) -> np.ndarray:
     """Golden-section maximisation of dB over ln f inside [a, b] [Hz], row by row (vectorised)."""
     a, b = np.log(a), np.log(b)
     g = (np.sqrt(5.0) - 1.0) / 2.0
     x1 = b - g * (b - a)
     x2 = a + g * (b - a)
-    f1v = _top_db_points(stack, np.exp(x1), k)
-    f2v = _top_db_points(stack, np.exp(x2), k)
+    f1v = _top_db_points(stack, np.exp(x1), k, c)
+    f2v = _top_db_points(stack, np.exp(x2), k, c)
     for _ in range(_GOLDEN_ITERATIONS):
         left = f1v > f2v  # the maximum lies in [a, x2]: drop (x2, b]; else drop [a, x1)
         b = np.where(left, x2, b)
         a = np.where(left, a, x1)
         x1_new = np.where(left, b - g * (b - a), x2)
         x2_new = np.where(left, x1, a + g * (b - a))
-        f_new = _top_db_points(stack, np.exp(np.where(left, x1_new, x2_new)), k)
+        f_new = _top_db_points(stack, np.exp(np.where(left, x1_new, x2_new)), k, c)
         f1v, f2v = np.where(left, f_new, f2v), np.where(left, f1v, f_new)
         x1, x2 = x1_new, x2_new
     return np.exp(0.5 * (a + b))
 
 
-def _refine(stack: Stack, a: np.ndarray, b: np.ndarray, k: np.ndarray | None, grid_max_db: np.ndarray) -> np.ndarray:
-    """The maximum inside each bracket [a, b] [Hz]: the root of d ln|T|/d ln f.
+def _take(x: np.ndarray | None, idx: np.ndarray) -> np.ndarray | None:
+    return None if x is None else x[idx]
 
-    Chandrupatla's bracketing method (scipy.optimize.elementwise.find_root), vectorised
-    over rows, on the kernel's analytic slope; rows whose bracket holds no clean sign
-    change (+ then −), or whose root is not above the best grid sample, fall back to
-    golden section on dB.
+
+def _slope_root(stack: Stack, a, b, f0, k, c) -> np.ndarray:
+    """The root of d ln|T|/d ln f inside each bracket [a, b] [Hz], from f0 ∈ (a, b).
+
+    Safeguarded Newton (the "rtsafe" of Press et al., Numerical Recipes, 3rd ed., 2007,
+    sect. 9.4), vectorised over rows: each step is Newton's on the analytic slope and its
+    derivative (one kernel pass for both), replaced by bisection of the bracket wherever it
+    would leave the bracket or where the slope is not decreasing (not near a maximum). A row is done when
+    its Newton step is below :data:`_NEWTON_RTOL`, or when a small Newton step
+    (≤ :data:`_NEWTON_FLOOR_STEP`) failed to halve |s|: s is then at its rounding floor
+    (a flat maximum, where every point of a band is a root to float64 and no method can
+    tell them apart), and the point with the smaller |s| is kept. Brackets with no clean
+    sign change (+ at a, − at b) and rows not done in :data:`_NEWTON_MAX_STEPS` give NaN.
+
+    scipy.optimize.elementwise.find_root (Chandrupatla's bracketing method) reaches the same
+    root but took 12–14 slope evaluations per row from these brackets, and its per-iteration
+    bookkeeping cost more than the slope itself (benchmarks/bench_peaks.py measures the
+    whole search); scipy.optimize.newton's array mode has no bracket and no relative
+    tolerance, and it switches to its scalar mode for one row.
     """
-    f_peak = np.full(a.shape, np.nan)
-    with np.errstate(invalid="ignore"):
-        sa, sb = _log_slope(stack, a, k), _log_slope(stack, b, k)
-    clean = (sa > 0) & (sb < 0)
-    if np.any(clean):
-        args = () if k is None else (k[clean],)
+    # the bracket's ends and the start point in one kernel pass: 3 points per row
+    s, ds = _log_slope(stack, np.stack([a, b, f0]), k, c)
+    clean = (s[0] > 0) & (s[1] < 0)
+    out = np.full(a.shape, np.nan)
+    idx = np.nonzero(clean)[0]
+    lo, hi, f, sf, dsf = a[idx], b[idx], f0[idx], s[2, idx], ds[2, idx]
+    k, c = _take(k, idx), _take(c, idx)
+    prev_f, prev_s, small_newton = f, np.full(f.shape, np.inf), np.zeros(f.shape, bool)
+    for _ in range(_NEWTON_MAX_STEPS):
+        lo = np.where(sf > 0, f, lo)
+        hi = np.where(sf < 0, f, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = sf / dsf  # Newton in f on s(f): df = −s/(ds/df) = −f·s/(ds/d ln f)
+        f_new = f * (1.0 - step)
+        newton = (dsf < 0) & (f_new > lo) & (f_new < hi)
+        # a Newton step below the tolerance is the answer even where it rounds onto a bracket end
+        converged = (dsf < 0) & (np.abs(step) <= _NEWTON_RTOL)
+        floor = small_newton & (np.abs(sf) > 0.5 * prev_s) & ~converged
+        f_new = np.where(newton | converged, f_new, 0.5 * (lo + hi))
+        f_new = np.where(floor, np.where(np.abs(sf) > prev_s, prev_f, f), f_new)
+        done = converged | floor | (hi - lo <= _NEWTON_RTOL * f)
+        small_newton = newton & (np.abs(step) <= _NEWTON_FLOOR_STEP)
+        prev_f, prev_s = f, np.abs(sf)
+        if np.any(done):
+            out[idx[done]] = f_new[done]
+            keep = ~done
+            idx, lo, hi, f_new = idx[keep], lo[keep], hi[keep], f_new[keep]
+            prev_f, prev_s, small_newton = prev_f[keep], prev_s[keep], small_newton[keep]
+            k, c = _take(k, keep), _take(c, keep)
+        if not idx.size:
+            break
+        f = f_new
+        sf, dsf = _log_slope(stack, f, k, c)
+    return out
 
-        def slope(f, *kk):
-            return _log_slope(stack, f, kk[0] if kk else None)
 
-        res = elementwise.find_root(slope, (a[clean], b[clean]), args=args)
-        f_peak[clean] = np.where(res.success, res.x, np.nan)
-    gain = _top_db_points(stack, np.where(np.isnan(f_peak), a, f_peak), k)
+def _refine(stack: Stack, a, b, f0, k, c, grid_max_db) -> tuple[np.ndarray, np.ndarray]:
+    """The maximum inside each bracket [a, b] [Hz] and its dB: the root of d ln|T|/d ln f.
+
+    :func:`_slope_root`; rows whose bracket holds no clean sign change (+ then −), or whose
+    root is not above the best grid sample, fall back to golden section on dB.
+    """
+    f_peak = _slope_root(stack, a, b, f0, k, c)
+    gain = _top_db_points(stack, np.where(np.isnan(f_peak), a, f_peak), k, c)
     # a slope root below the best grid sample is a minimum between two maxima: refine by dB
     worse = np.isnan(f_peak) | (gain < grid_max_db - 1e-9 * np.maximum(1.0, np.abs(grid_max_db)))
     if np.any(worse):
-        f_peak[worse] = _golden(stack, a[worse], b[worse], None if k is None else k[worse])
-    return f_peak
+        kw, cw = _take(k, worse), _take(c, worse)
+        f_peak[worse] = _golden(stack, a[worse], b[worse], kw, cw)
+        gain[worse] = _top_db_points(stack, f_peak[worse], kw, cw)
+    return f_peak, gain
 
 
-def _peaks(stack: Stack, stiffness: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """Vectorised main-peak search: rows = stiffness values (or the stack itself)."""
+def _peaks(
+    stack: Stack, stiffness: np.ndarray | None, damping: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorised main-peak search: rows = stiffness values (or the stack itself), each row
+    with every element's K set to ``stiffness[p]`` and, where given, every C to ``damping[p]``."""
     from .modes import natural_frequencies
 
     modes = natural_frequencies(stack if stiffness is None else stack.with_stiffness(1.0))
     scale = np.ones((1, 1)) if stiffness is None else np.sqrt(stiffness)[:, None]  # f ∝ √K when every K_i = K
-    a, b, i, size, base, grid_max = _coarse_search(stack, modes, scale, stiffness, _PEAK_SPAN_LOW)
+    a, b, i, size, base, f0, grid_max = _coarse_search(stack, modes, scale, stiffness, damping, _PEAK_SPAN_LOW)
     at_edge = i == 0
     if np.any(at_edge):
         sub = np.nonzero(at_edge)[0]
@@ -195,10 +305,11 @@ def _peaks(stack: Stack, stiffness: np.ndarray | None) -> tuple[np.ndarray, np.n
             stack,
             modes,
             scale[sub] if stiffness is not None else scale,
-            None if stiffness is None else stiffness[sub],
+            _take(stiffness, sub),
+            _take(damping, sub),
             _PEAK_SPAN_LOW_WIDE,
         )
-        a[sub], b[sub], base[sub], grid_max[sub] = wide[0], wide[1], wide[4], wide[5]
+        a[sub], b[sub], base[sub], f0[sub], grid_max[sub] = wide[0], wide[1], wide[4], wide[5], wide[6]
         i[sub] = np.where(wide[2] == 0, 0, wide[2])  # still at the lower edge: no interior maximum
         size_wide = wide[3]
         interior = (i > 0) & np.where(at_edge, i < size_wide - 1, i < size - 1)
@@ -208,9 +319,9 @@ def _peaks(stack: Stack, stiffness: np.ndarray | None) -> tuple[np.ndarray, np.n
     gain = np.full(i.shape, np.nan)
     rows = np.nonzero(interior)[0]
     if rows.size:
-        k = None if stiffness is None else stiffness[rows]
-        f_peak[rows] = _refine(stack, a[rows], b[rows], k, grid_max[rows])
-        gain[rows] = _top_db_points(stack, f_peak[rows], k)
+        f_peak[rows], gain[rows] = _refine(
+            stack, a[rows], b[rows], f0[rows], _take(stiffness, rows), _take(damping, rows), grid_max[rows]
+        )
     # a resonance stands at least PEAK_PROMINENCE_DB above the lowest point between DC and it
     prominent = gain - base >= PEAK_PROMINENCE_DB
     return np.where(prominent, f_peak, np.nan), np.where(prominent, gain, np.nan)
@@ -226,9 +337,10 @@ def main_peak(stack: Stack) -> tuple[float, float]:
     of 10⁻³ dB; docs/MODEL.md, "What counts as a peak").
 
     The peak is located as the root of d ln|X_n/Y0|/d ln f, computed from the analytic
-    derivative of the continued fraction and bracketed by a coarse grid that includes the
-    natural frequencies; it agrees with 60-digit mpmath to ≤ 1e-15 relative on the designs
-    of tests/vis_core/test_sweeps.py (the test requires 1e-13).
+    derivative of the continued fraction, bracketed by a coarse grid that includes the
+    natural frequencies and solved by safeguarded Newton
+    (docs/MODEL.md, "What counts as a peak"); it agrees with 60-digit mpmath to ≤ 1e-15
+    relative on the designs of tests/vis_core/test_sweeps.py (the test requires 1e-13).
 
     Parameters
     ----------
@@ -297,7 +409,7 @@ def main_peak_frequencies(stack: Stack, stiffness) -> np.ndarray:
         from .modes import natural_frequencies
 
         return natural_frequencies(stack.with_stiffness(1.0))[0] * np.sqrt(k)
-    _v.check_grid_size("stiffness × peak-search grid", k.size * 2000)
+    _v.check_grid_size("stiffness × peak-search grid", k.size * _PEAK_GRID_BOUND)
     return _peaks(stack, k)[0]
 
 
@@ -388,6 +500,30 @@ class PeakTrend:
     fits: tuple
 
 
+def _trend_peaks(stack: Stack, k: np.ndarray, cs: np.ndarray) -> np.ndarray:
+    """Main-peak frequencies [Hz], shape (len(cs), len(k)): every (C, K) row in one search.
+
+    Row (j, p) sets every element's C to cs[j] and K to k[p]; the same values as
+    :func:`main_peak_frequencies` of ``stack.replace(dampings=cs[j])`` row by row, but
+    one coarse grid and one root search for all of them (per-call work, not points,
+    dominated the sweep C by C). At most MAX_GRID_POINTS of search grid per batch.
+    """
+    _v.check_grid_size("stiffness × peak-search grid", k.size * _PEAK_GRID_BOUND)
+    out = np.empty((cs.size, k.size))
+    undamped = (cs == 0) & np.all(stack.loss_factors == 0)
+    if np.any(undamped):
+        from .modes import natural_frequencies
+
+        out[undamped] = natural_frequencies(stack.with_stiffness(1.0))[0] * np.sqrt(k)
+    damped = np.nonzero(~undamped)[0]
+    per_batch = max(1, _v.MAX_GRID_POINTS // (k.size * _PEAK_GRID_BOUND))
+    for j0 in range(0, damped.size, per_batch):
+        js = damped[j0 : j0 + per_batch]
+        rows_c = np.repeat(cs[js], k.size)
+        out[js] = _peaks(stack, np.tile(k, js.size), rows_c)[0].reshape(js.size, k.size)
+    return out
+
+
 def peak_trend(stack: Stack, stiffness, dampings) -> PeakTrend:
     """Fig. 5: main-peak frequency [Hz] over K [N/m] for each damping C [N·s/m], with fits.
 
@@ -404,7 +540,7 @@ def peak_trend(stack: Stack, stiffness, dampings) -> PeakTrend:
     k = _v.stiffness_array("stiffness", stiffness, ndim=1)
     cs = _v.nonnegative_array("dampings", dampings, ndim=1)
     _v.at_most("dampings", cs, _v.MAX_DAMPING_NS_PER_M, dampings, "N·s/m", "≥ 0")
-    peaks = np.vstack([main_peak_frequencies(stack.replace(dampings=c), k) for c in cs])
+    peaks = _trend_peaks(stack, k, cs)
     fits = []
     for row in peaks:
         fits.append(fit_power_law(k, row) if np.isfinite(row).sum() >= 2 else None)

@@ -152,6 +152,32 @@ def test_log_derivative_matches_mpmath_differentiation():
     np.testing.assert_allclose(ours, ref, rtol=1e-9)
 
 
+def test_second_log_derivative_matches_mpmath_differentiation():
+    # d ln T/dω and d² ln T/dω² for per-element rubber z = K(1 + jη) + jωC (affine in ω, as
+    # top_log_derivatives requires), against mpmath's central differences at 50 digits with
+    # h = 1e-10·ω: truncation O(h²) ≈ 1e-20 relative, rounding 1e-50/h² ≈ 1e-30
+    masses = [0.02, 0.05, 0.03, 0.4]
+    k, c, eta = [5e4, 8e4, 1e5, 3e4], [1.0, 2.0, 0.5, 3.0], [0.1, 0.0, 0.2, 0.05]
+    f = np.array([3.0, 52.0, 61.0, 400.0])  # 52 and 61 Hz bracket the first resonance
+    w = TWO_PI * f
+
+    def ln_t(wv):
+        z = [mp.mpf(ki) * (1 + 1j * mp.mpf(ei)) + 1j * wv * mp.mpf(ci) for ki, ci, ei in zip(k, c, eta)]
+        return mp.log(mp_stage_responses_z(masses, z, wv)[-1])
+
+    with mp.workdps(50):
+        ref1 = [complex(mp.diff(ln_t, mp.mpf(x), 1, h=mp.mpf(x) * mp.mpf("1e-10"))) for x in w]
+        ref2 = [complex(mp.diff(ln_t, mp.mpf(x), 2, h=mp.mpf(x) * mp.mpf("1e-10"))) for x in w]
+    z = (np.array(k) * (1 + 1j * np.array(eta)))[:, None] + 1j * np.array(c)[:, None] * w[None, :]
+    dz = (1j * np.array(c))[:, None]
+    ours = _kernel.top_log_derivatives(masses, z, dz, w)
+    # sums of terms as large as 1/(ζω)² near a mode: 1e-9 relative is the solver's
+    # requirement, far above float64 rounding of such sums
+    np.testing.assert_allclose(ours.first, ref1, rtol=1e-9)
+    np.testing.assert_allclose(ours.second, ref2, rtol=1e-9)
+    np.testing.assert_array_equal(ours.first, _kernel.top_log_derivative(masses, z, dz, w))
+
+
 def test_phase_is_continuous_from_dc_for_mixed_elements():
     # the kernel's phase on a coarse grid equals np.unwrap of a grid fine enough that no
     # step comes near 180° (where unwrapping becomes ambiguous), started near DC: an

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import vis_core as vc
+from vis_core import sweeps
 
 from .reference import mp_db, mp_stage_responses, mp_stage_responses_z
 
@@ -177,6 +178,44 @@ def test_peak_trend_shapes_and_exponent_rises_with_damping():
     assert trend.peak_frequencies_hz.shape == (3, 21)
     b = [fit.b for fit in trend.fits]
     assert b[0] < b[1] < b[2]  # the paper's observation behind Eq. 8
+
+
+@pytest.mark.parametrize("stack", [
+    vc.Stack.uniform(6, 0.03, 1.0, 0.0),
+    vc.Stack([0.026] * 5 + [0.636], 1.0, 0.0, [0.0, 0.1, 0.0, 0.1, 0.0, 0.1]),  # per-stage M and η
+], ids=["uniform", "per-stage M and η"])
+def test_peak_trend_batch_equals_one_damping_at_a_time(stack):
+    # peak_trend searches every (C, K) row at once; each row is the same search as
+    # main_peak_frequencies of the stack with that C (C = 0 included: undamped rows are
+    # the first mode, or a hysteretic peak where η > 0), so the two agree to rounding
+    k = np.logspace(0, 5, 41)
+    cs = [0.0, 1.0, 10.0, 100.0, 1000.0]
+    trend = vc.peak_trend(stack, k, cs)
+    one = np.vstack([vc.main_peak_frequencies(stack.replace(dampings=c), k) for c in cs])
+    np.testing.assert_array_equal(np.isnan(trend.peak_frequencies_hz), np.isnan(one))
+    np.testing.assert_allclose(trend.peak_frequencies_hz, one, rtol=1e-14)
+    assert np.isnan(one[-1]).sum() > 10 and np.isfinite(one).sum() > 100  # both kinds of row occur
+
+
+def test_flat_maxima_stop_at_the_slope_rounding_floor(monkeypatch):
+    # heavy damping and soft elements (C = 100 N·s/m, K = 1–10 N/m): maxima 1e-4 dB high and
+    # so flat (ds/d ln f ≈ 1e-6) that the slope s is zero to float64 over a band of ~1e-9 in
+    # f; main_peak rejects them as ripples, but the root search must still end there
+    # promptly instead of bisecting that band down to 1e-14
+    stack = vc.Stack.uniform(6, 0.03, 1.0, 100.0)
+    k = np.logspace(0, 1, 11)
+    f0 = 0.025 * np.sqrt(k)  # near each maximum (≈ 0.0233·√K Hz), inside the bracket below
+    calls = []
+    slope = sweeps._log_slope
+    monkeypatch.setattr(sweeps, "_log_slope", lambda *a: calls.append(1) or slope(*a))
+    f = sweeps._slope_root(stack, 0.5 * f0, 2.0 * f0, f0, k, None)
+    assert len(calls) <= 12  # a Newton descent from 10 % off, then a step or two at the floor
+    s, ds = slope(stack, f, k)
+    assert np.all(np.abs(ds) < 1e-4)
+    assert np.all(np.abs(s) < 1e-14)  # a few rounding errors of s: inside the band
+    # against 60-digit mpmath: off by at most the band, |s|/|ds| ≲ 1e-14/1e-6 = 1e-8
+    for i in (0, 5, 10):
+        assert f[i] == pytest.approx(_mp_peak_hz(stack.with_stiffness(k[i]), f[i]), rel=1e-8, abs=0)
 
 
 def test_responses_for_n_rows_are_uniform_stacks():
