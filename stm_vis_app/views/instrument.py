@@ -29,7 +29,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import a11y
-from stm_vis_app.bindings import close_all, field_binding
+from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.coerce import InputError
 from stm_vis_app.floor_inputs import FloorInputs, floor_of
 from stm_vis_app.instrument_inputs import (
@@ -152,8 +152,7 @@ class InstrumentInputsView(View):
         self.editor = pn.Column(sizing_mode="stretch_width", css_classes=["chain-item-editor"])
         self.scan_field = w.Select(label="search one parameter of this item, the rest held fixed", options={},
                                    css_classes=["ctl-scan-field"], **box)
-        self.scan_span = w.FloatInput(label="span: value ÷/× [-]", value=s.scan_span, css_classes=["ctl-scan-span"],
-                                      **box)
+        self.scan_span = number_entry(s.scan_span, label="span: value ÷/× [-]", css_classes=["ctl-scan-span"], **box)
         self.scan_btn = w.Button(label="search", css_classes=["btn-scan"], color="primary", **box)
         self.message = MessagePane("msg-instrument", "danger", margin=(2, 8))
         self.loop_on = w.Checkbox(label="z feedback on", value=s.loop_on, css_classes=["ctl-loop-on"], **box)
@@ -161,11 +160,11 @@ class InstrumentInputsView(View):
                                              color="primary", variant="outline", **box)
         num = [("crossover_hz", "crossover [Hz]"), ("zero_hz", "PI zero [Hz]"), ("piezo_hz", "piezo z resonance [Hz]"),
                ("piezo_q", "piezo Q"), ("preamp_hz", "preamp bandwidth [Hz]"), ("delay_us", "loop delay [µs]")]
-        self.loop_inputs = {k: w.FloatInput(label=lab, value=getattr(s, k), css_classes=[f"ctl-loop-{k.replace('_', '-')}"], **box)
+        self.loop_inputs = {k: number_entry(getattr(s, k), label=lab, css_classes=[f"ctl-loop-{k.replace('_', '-')}"], **box)
                             for k, lab in num}
         self.bindings = [field_binding(self.loop_on, s, "loop_on"), field_binding(self.controller, s, "controller")]
-        self.bindings += [field_binding(wd, s, k) for k, wd in self.loop_inputs.items()]
-        self.bindings.append(field_binding(self.scan_span, s, "scan_span"))
+        self.bindings += [entry_binding(wd, s, k) for k, wd in self.loop_inputs.items()]
+        self.bindings.append(entry_binding(self.scan_span, s, "scan_span"))
         self.scan_btn.on_click(safe(s, lambda e: self._scan(), "starting the search"))
         self.field_widgets: list = []
         self._editor_key: tuple | None = None

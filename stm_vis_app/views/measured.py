@@ -21,7 +21,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import a11y
-from stm_vis_app.bindings import close_all, field_binding
+from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
 from stm_vis_app.safety import safe
 from stm_vis_app.views.budget import CSS, label
@@ -97,18 +97,20 @@ class MeasuredView(View):
         self.uff_upload = w.FileInput(accept=".uff,.unv,.txt", css_classes=["upload-transmissibility-uff"], **box,
                                       **a11y.hidden_label("upload a measured transmissibility (universal file, dataset 58)"))
         self.widgets = {
-            "stage": w.IntInput(label="stage measured (-1 top)", value=p.stage, css_classes=["ctl-measured-stage"], **half),
+            "stage": number_entry(p.stage, label="stage measured (-1 top)", css_classes=["ctl-measured-stage"], **half),
             "fit_elements": w.Select(label="fitted constants", options={"one K, C/η for all": "shared", "per element": "each"},
                                      value=p.fit_elements, css_classes=["ctl-measured-elements"], **half),
             "fit_damping": w.Select(label="damping model", options=list(DAMPING_CHOICES), value=p.fit_damping,
                                     css_classes=["ctl-measured-damping"], **box),
-            "stiffness_pct": w.FloatInput(label="K spread [%]", value=p.stiffness_pct, css_classes=["ctl-mc-k"], **half),
-            "damping_pct": w.FloatInput(label="C/η spread [%]", value=p.damping_pct, css_classes=["ctl-mc-c"], **half),
+            "stiffness_pct": number_entry(p.stiffness_pct, label="K spread [%]", css_classes=["ctl-mc-k"], **half),
+            "damping_pct": number_entry(p.damping_pct, label="C/η spread [%]", css_classes=["ctl-mc-c"], **half),
             "distribution": w.Select(label="distribution", options=list(DISTRIBUTIONS), value=p.distribution,
                                      css_classes=["ctl-mc-dist"], **half),
-            "draws": w.IntInput(label="draws", value=p.draws, css_classes=["ctl-mc-draws"], **half),
+            "draws": number_entry(p.draws, label="draws", css_classes=["ctl-mc-draws"], **half),
         }
-        self.bindings = [field_binding(widget, p, name) for name, widget in self.widgets.items()]
+        numbers = ("stage", "stiffness_pct", "damping_pct", "draws")  # text entries: a refusal names what was typed
+        self.bindings = [(entry_binding if name in numbers else field_binding)(widget, p, name)
+                         for name, widget in self.widgets.items()]
         self.use = w.Button(label="Use the fitted values", color="primary", disabled=True,
                             css_classes=["btn-use-fit"], **box)
         self.message = MessagePane("msg-measured", "danger", margin=(2, 8))

@@ -24,7 +24,7 @@ from bokeh.plotting import figure
 
 from stm_vis_app import a11y
 from stm_vis_app import measurement_files as mf
-from stm_vis_app.bindings import close_all, field_binding
+from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.rubber_inputs import FROM_HEADER, RubberInputs
 from stm_vis_app.safety import safe
 from stm_vis_app.views.budget import CSS, label
@@ -77,7 +77,7 @@ class RubberView(View):
                                        **a11y.hidden_label("upload a ring-down file (CSV)"))
         self.time_unit = w.Select(label="time unit", options=[FROM_HEADER, *mf.TIME_UNITS], value=r.time_unit,
                                   css_classes=["ctl-time-unit"], **box)
-        self.ring_mass = w.FloatInput(label="oscillating mass M [kg]", value=r.ring_mass, css_classes=["ctl-ringdown-mass"], **box)
+        self.ring_mass = number_entry(r.ring_mass, label="oscillating mass M [kg]", css_classes=["ctl-ringdown-mass"], **box)
         self.damping_model = w.RadioButtonGroup(options={"use C (viscous, paper)": "viscous", "use η (hysteretic)": "hysteretic"},
                                                 value=r.damping_model, css_classes=["ctl-measured-model"], color="primary",
                                                 variant="outline", **box)
@@ -87,7 +87,7 @@ class RubberView(View):
                                     margin=(4, 8))
         self.bindings = [field_binding(self.force_unit, r, "force_unit"), field_binding(self.defl_unit, r, "deflection_unit"),
                          field_binding(self.through_origin, r, "through_origin"), field_binding(self.time_unit, r, "time_unit"),
-                         field_binding(self.ring_mass, r, "ring_mass"), field_binding(self.damping_model, r, "damping_model")]
+                         entry_binding(self.ring_mass, r, "ring_mass"), field_binding(self.damping_model, r, "damping_model")]
         self._build_figures()
         self.load_upload.param.watch(safe(r, lambda e: e.new is not None and r.load_file(e.new, self.load_upload.filename),
                                           "reading the force–deflection file"), "value")

@@ -40,7 +40,8 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import search_worker
-from stm_vis_app.bindings import Binding, close_all, field_binding
+from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
+from stm_vis_app.coerce import entry_text
 from stm_vis_app.coerce import InputError
 from stm_vis_app.floor_inputs import CRITERIA
 from stm_vis_app.rubber_inputs import measured_of
@@ -232,6 +233,11 @@ def rubber_rows(result: vc.DesignSearchResult) -> list[dict]:
     return rows
 
 
+#: The search's number inputs (text entries parsed by SearchInputs, stm_vis_app/coerce.py).
+NUMBER_FIELDS = ("stiffness", "damping", "loss_factor", "max_stages", "max_total_mass_kg", "head_mass_kg", "plate_min_kg",
+                 "plate_max_kg", "n_plate_masses", "attenuation_db", "attenuation_hz", "target_pm", "head_f0_hz", "head_q")
+
+
 @register_view
 class SearchView(View):
     """The search tab: its inputs (stage 0: they mirror SearchInputs and show the rubber searched
@@ -260,32 +266,34 @@ class SearchView(View):
             "materials": w.CheckBoxGroup(options={label: key for key, label in MATERIAL_CHOICES.items()},
                                          value=material_keys(s.materials), inline=False, css_classes=["ctl-search-materials"],
                                          **box),
-            "stiffness": w.FloatInput(label="K [N/m]", value=s.stiffness, css_classes=["ctl-search-k"], **half),
-            "damping": w.FloatInput(label="C [N·s/m]", value=s.damping, css_classes=["ctl-search-c"], **half),
-            "loss_factor": w.FloatInput(label="η", value=s.loss_factor, css_classes=["ctl-search-eta"], **half),
-            "max_stages": w.IntInput(label="max stages", value=s.max_stages, css_classes=["ctl-search-max-stages"], **half),
-            "max_total_mass_kg": w.FloatInput(label="max total mass [kg]", value=s.max_total_mass_kg,
+            "stiffness": number_entry(s.stiffness, label="K [N/m]", css_classes=["ctl-search-k"], **half),
+            "damping": number_entry(s.damping, label="C [N·s/m]", css_classes=["ctl-search-c"], **half),
+            "loss_factor": number_entry(s.loss_factor, label="η", css_classes=["ctl-search-eta"], **half),
+            "max_stages": number_entry(s.max_stages, label="max stages", css_classes=["ctl-search-max-stages"], **half),
+            "max_total_mass_kg": number_entry(s.max_total_mass_kg, label="max total mass [kg]",
                                               css_classes=["ctl-search-max-mass"], **half),
-            "head_mass_kg": w.FloatInput(label="head mass [kg]", value=s.head_mass_kg, css_classes=["ctl-search-head-mass"], **half),
-            "plate_min_kg": w.FloatInput(label="plate min [kg]", value=s.plate_min_kg, css_classes=["ctl-search-plate-min"], **half),
-            "plate_max_kg": w.FloatInput(label="plate max [kg]", value=s.plate_max_kg, css_classes=["ctl-search-plate-max"], **half),
-            "n_plate_masses": w.IntInput(label="plate masses tried", value=s.n_plate_masses,
-                                         css_classes=["ctl-search-n-masses"], **half),
+            "head_mass_kg": number_entry(s.head_mass_kg, label="head mass [kg]", css_classes=["ctl-search-head-mass"], **half),
+            "plate_min_kg": number_entry(s.plate_min_kg, label="plate min [kg]", css_classes=["ctl-search-plate-min"], **half),
+            "plate_max_kg": number_entry(s.plate_max_kg, label="plate max [kg]", css_classes=["ctl-search-plate-max"], **half),
+            "n_plate_masses": number_entry(s.n_plate_masses, label="plate masses tried", css_classes=["ctl-search-n-masses"],
+                                           **half),
             "requirement": w.RadioButtonGroup(options={"attenuation at f": "attenuation", "gap noise (floor)": "gap noise"},
                                               value=s.requirement, css_classes=["ctl-search-requirement"], color="primary",
                                               variant="outline", **box),
-            "attenuation_db": w.FloatInput(label="attenuation ≥ [dB]", value=s.attenuation_db, css_classes=["ctl-search-att-db"],
+            "attenuation_db": number_entry(s.attenuation_db, label="attenuation ≥ [dB]", css_classes=["ctl-search-att-db"],
                                            **half),
-            "attenuation_hz": w.FloatInput(label="at and above [Hz]", value=s.attenuation_hz, css_classes=["ctl-search-att-hz"],
+            "attenuation_hz": number_entry(s.attenuation_hz, label="at and above [Hz]", css_classes=["ctl-search-att-hz"],
                                            **half),
             "criterion": w.Select(label="floor class", options=list(CRITERIA), value=s.criterion, css_classes=["ctl-search-floor"],
                                   **half),
-            "target_pm": w.FloatInput(label="gap target [pm]", value=s.target_pm, css_classes=["ctl-search-target"], **half),
-            "head_f0_hz": w.FloatInput(label="head f0 [Hz]", value=s.head_f0_hz, css_classes=["ctl-search-head-f0"], **half),
-            "head_q": w.FloatInput(label="head Q", value=s.head_q, css_classes=["ctl-search-head-q"], **half),
+            "target_pm": number_entry(s.target_pm, label="gap target [pm]", css_classes=["ctl-search-target"], **half),
+            "head_f0_hz": number_entry(s.head_f0_hz, label="head f0 [Hz]", css_classes=["ctl-search-head-f0"], **half),
+            "head_q": number_entry(s.head_q, label="head Q", css_classes=["ctl-search-head-q"], **half),
         }
-        self.bindings: dict[str, Binding] = {name: field_binding(widget, s, name) for name, widget in self.widgets.items()
-                                             if name != "materials"}
+        #: number boxes are text entries: "2.5" in an integer box or "abc" gets a message, not silence
+        self.bindings: dict[str, Binding] = {
+            name: (entry_binding if name in NUMBER_FIELDS else field_binding)(widget, s, name)
+            for name, widget in self.widgets.items() if name != "materials"}
         self.bindings["materials"] = field_binding(self.widgets["materials"], s, "materials", from_state=material_keys,
                                                    same=lambda a, b: list(a) == list(b))
         self.run_button = w.Button(label="Run search", color="primary", css_classes=["btn-run-search"], **box)
@@ -388,10 +396,10 @@ class SearchView(View):
                 shown = {"stiffness": None, "damping": None, "loss_factor": None}
             for n, v in shown.items():
                 b = self.bindings[n]
-                if self.widgets[n].value != v:
+                if self.widgets[n].value != entry_text(v):
                     b.syncing = True
                     try:
-                        self.widgets[n].value = v
+                        self.widgets[n].value = entry_text(v)
                     finally:
                         b.syncing = False
         att = s.requirement == "attenuation"

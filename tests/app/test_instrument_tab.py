@@ -177,7 +177,7 @@ def test_searching_one_parameter_with_the_rest_fixed(tab):
     iv, s = tab.views["instrument-inputs"], tab.state.instrument
     iv.items.value = 0
     iv.scan_field.value = json.dumps(["stiffness_n_per_m"])
-    iv.scan_span.value = 10.0
+    iv.scan_span.value = "10"
     iv.scan_btn.clicks += 1
     r = tab.views["instrument-scan"].drawn
     assert r is not None and r.values.size == 21 and r.current == 8.12e4

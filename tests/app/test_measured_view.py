@@ -316,3 +316,18 @@ def test_the_parts_cached_values_follow_every_change(tab, measured_csv):
     assert p.state.snapshot()["measured.measurement"] is None
     part.values()["draws"] = 5  # a copy: the cache cannot be changed from outside
     assert part.values()["draws"] == 321
+
+
+def test_number_boxes_are_text_entries_that_name_a_refused_value(tab):
+    """'2.5' in the integer box of draws, or text, is refused with a message (a NumericInput
+    dropped such keys silently); the box keeps it, marked; the last good value stays."""
+    p, v, part = tab
+    box = v.widgets["draws"]
+    assert box.value == "1000"
+    for typed, said in (("2.5", "2.5"), ("abc", "'abc'")):
+        box.value = typed
+        assert part.draws == 1000 and box.value == typed and "entry-refused" in box.css_classes
+        assert f"Monte Carlo draws cannot be {said}: it takes an integer from 10 to 5,000." in part.error
+        assert v.message.pane.visible
+    box.value = "500"
+    assert part.draws == 500 and "entry-refused" not in box.css_classes and not part.error

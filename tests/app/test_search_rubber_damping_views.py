@@ -19,6 +19,7 @@ import pytest
 
 import vis_core as vc
 from stm_vis_app import scheduler as sch
+from stm_vis_app.coerce import entry_text
 from stm_vis_app.page import Page
 from stm_vis_app.search_inputs import RUBBER_CHOICES
 from stm_vis_app.views import search as search_module
@@ -106,9 +107,15 @@ def test_gap_noise_requirement_with_measured_rubber(search):
 def test_search_inputs_are_validated(search):
     assert not search.inputs_part.submit(plate_min_kg=2.0, plate_max_kg=1.0)
     assert "lightest plate below the heaviest" in search.inputs_part.error
-    search.widgets["max_stages"].value = 0
-    assert search.inputs_part.max_stages == 8 and search.widgets["max_stages"].value == 8
-    assert search.message.pane.visible
+    box = search.widgets["max_stages"]  # a text entry: what was typed reaches the check and is named
+    for typed, said in (("0", "0"), ("2.5", "2.5"), ("abc", "'abc'")):
+        box.value = typed
+        assert search.inputs_part.max_stages == 8  # the last good value is kept
+        assert box.value == typed and "entry-refused" in box.css_classes  # the box keeps the text, marked
+        assert f"max stages cannot be {said}: it takes an integer from 1 to 30." in search.inputs_part.error
+        assert search.message.pane.visible
+    box.value = "5"
+    assert search.inputs_part.max_stages == 5 and "entry-refused" not in box.css_classes
     assert not search.load_best_design()  # nothing searched yet
 
 
@@ -429,10 +436,10 @@ def test_search_shows_the_rubber_it_will_use_and_the_closest_design(search):
     s = search
     d = s.state.design
     s.widgets["rubber"].value = "current design"
-    assert s.widgets["stiffness"].value == d.stiffness and s.widgets["damping"].value == d.damping
+    assert s.widgets["stiffness"].value == entry_text(d.stiffness) and s.widgets["damping"].value == entry_text(d.damping)
     assert s.inputs_part.stiffness == 8.12e4  # the custom values are untouched
     s.widgets["rubber"].value = "custom"
-    assert s.widgets["stiffness"].value == 8.12e4
+    assert s.widgets["stiffness"].value == "81200"
     # VC-C with an 8 kHz head: no viton stack within 5 kg passes (README); the summary names the closest.
     assert s.inputs_part.submit(rubber=RUBBER_PAPER, requirement="gap noise", n_plate_masses=12)
     s.run()

@@ -111,7 +111,11 @@ def test_an_unstable_loop_is_refused_naming_the_margin(tab):
     msg = text_of(page, ".msg-instrument")
     assert "gain margin" in msg and "cannot be" in msg
     assert verdict(page) == before  # the last good design stays drawn
-    assert bh.entry_value(page, "ctl-loop-crossover-hz") in ("300", "300.0")
+    # the box keeps what was typed, marked, until it is corrected (as on the sidebar)
+    assert bh.entry_value(page, "ctl-loop-crossover-hz") == "20000"
+    assert page.locator(".ctl-loop-crossover-hz").first.evaluate("(el) => el.classList.contains('entry-refused')")
+    bh.fill_entry(page, "ctl-loop-crossover-hz", "300")  # the old value again: the refusal no longer stands
+    wait_ftt(page, "d.busy === 'false'")
 
 
 def test_screenshot_matches_reference(tab):

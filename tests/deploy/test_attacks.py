@@ -210,7 +210,7 @@ async def start_largest_search(session: Session) -> None:
     """The largest search the page allows: 400 plate masses × 1..30 stages = 186 000 designs."""
     for css_class, value in (("ctl-search-n-masses", 400), ("ctl-search-max-stages", 30)):
         box = session.find(css_class=css_class)
-        await session.change(box["id"], {"value": value}, wait=False)
+        await session.change(box["id"], {"value": str(value)}, wait=False)  # a text entry, as a user types it
     button = session.find("Button", css_class="btn-run-search")
     await session.click(button["id"], wait=False)
 
