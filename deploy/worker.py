@@ -31,9 +31,14 @@ have (deploy/README.md, "Threat model"):
   and cookies that Bokeh is told to include: here only the allowlists ``STM_VIS_SESSION_HEADERS``
   and ``STM_VIS_SESSION_COOKIES`` (empty by default: the app reads none), never
   ``Authorization``, ``Cookie`` or Panel's login cookies.
-* **Idle connections end.** HTTP connections idle for ``STM_VIS_IDLE_TIMEOUT_S`` are closed (Tornado
-  keeps them an hour by default); websockets are pinged every ``STM_VIS_WS_PING_S`` and closed when
-  a pong does not come back within that time.
+* **Idle and slow connections end.** An HTTP connection that has not sent its whole request
+  head within ``STM_VIS_IDLE_TIMEOUT_S`` (a slowloris client), stalls its body that long, or sits
+  idle that long between requests is closed (Tornado keeps them an hour by default: its
+  ``idle_connection_timeout`` is also its deadline for the request head). Websockets are pinged
+  every ``STM_VIS_WS_PING_S`` and closed when a pong does not come back within that time, and a
+  websocket whose client does not read what the server sends (a slow reader: Tornado's write
+  buffer has no limit, and Bokeh holds the session's document lock until a message is written)
+  is closed when one message has not gone out within ``STM_VIS_WS_SEND_TIMEOUT_S``.
 * **A cheap liveness endpoint.** ``/liveness`` answers from the event loop and nothing else;
   Panel's ``/liveness?endpoint=/app`` built a whole page per request and is refused.
 * **No ``*`` origin**, from the command line or ``BOKEH_ALLOW_WS_ORIGIN``.
@@ -56,6 +61,7 @@ import asyncio
 import collections
 import dataclasses
 import html
+import json
 import logging
 import math
 import os
@@ -95,10 +101,18 @@ class Limits:
     #: After more page requests than ``max_page_builds`` arrived at once: how long every page
     #: request is answered "busy", and the Retry-After it is told [s].
     busy_retry_s: float = 5.0
-    #: HTTP connections idle this long are closed [s].
-    idle_timeout_s: float = 60.0
+    #: HTTP connections idle this long, or this slow to send their request head or body, are
+    #: closed [s] (what a browser sends in one go; nginx's client_header_timeout is the same).
+    idle_timeout_s: float = 10.0
     #: Websocket ping interval; a connection whose pong is this late is closed [s].
     ws_ping_s: float = 20.0
+    #: A websocket message not written out within this long (the client reads nothing) closes
+    #: the connection [s]; nginx's send_timeout is the same.
+    ws_send_timeout_s: float = 30.0
+    #: Websocket frames a connection may send per second on average (a Bokeh message is three
+    #: or more), and in one burst; beyond, the connection is closed.
+    ws_frames_per_s: float = 200.0
+    ws_frame_burst: int = 2000
     #: Request headers / cookies copied into the session token (what the app reads).
     session_headers: tuple[str, ...] = ()
     session_cookies: tuple[str, ...] = ()
@@ -113,6 +127,9 @@ _BOUNDS: dict[str, tuple[str, float, float]] = {
     "busy_retry_s": ("STM_VIS_BUSY_RETRY_S", 1, 3_600),
     "idle_timeout_s": ("STM_VIS_IDLE_TIMEOUT_S", 1, 3_600),
     "ws_ping_s": ("STM_VIS_WS_PING_S", 1, 600),
+    "ws_send_timeout_s": ("STM_VIS_WS_SEND_TIMEOUT_S", 1, 600),
+    "ws_frames_per_s": ("STM_VIS_WS_FRAMES_PER_S", 1, 100_000),
+    "ws_frame_burst": ("STM_VIS_WS_FRAME_BURST", 10, 1_000_000),
 }
 _MILLISECONDS = {"page_build_delay_s"}
 
@@ -382,6 +399,10 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
     from bokeh.util.token import check_token_signature, get_session_id, get_token_payload
     from panel.io.server import AutoloadJsHandler, DocHandler, WSHandler
     from tornado.web import HTTPError, RequestHandler, authenticated
+    from tornado.websocket import WebSocketClosedError
+
+    send_timeout = gate.limits.ws_send_timeout_s
+    frame_rate, frame_burst = gate.limits.ws_frames_per_s, gate.limits.ws_frame_burst
 
     def live_sessions(handler) -> int:
         return len(list(handler.application_context.sessions))
@@ -414,6 +435,9 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
 
     class GatedWSHandler(WSHandler):
         _ticket: _Ticket | None = None
+        _frames_left: float = float(frame_burst)
+        _frames_at: float = 0.0
+        _pulls = 0
 
         async def prepare(self):
             await super().prepare()  # Panel: 403 for an unauthenticated upgrade
@@ -453,6 +477,49 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
         def on_connection_close(self) -> None:
             self._release_ticket()
             super().on_connection_close()
+
+        async def on_message(self, fragment):
+            """Bokeh's, behind two checks: at most ``STM_VIS_WS_FRAMES_PER_S`` frames a second
+            (burst ``STM_VIS_WS_FRAME_BURST``), and the whole document (PULL-DOC-REQ: a few
+            bytes that make the worker serialise every model of the session) once per
+            connection, which is what BokehJS asks. Either broken closes the connection."""
+            now = time.monotonic()
+            self._frames_left = min(frame_burst, self._frames_left + (now - self._frames_at) * frame_rate)
+            self._frames_at = now
+            if self._frames_left < 1:
+                return self._refuse_client("sends too many messages")
+            self._frames_left -= 1
+            if isinstance(fragment, str) and len(fragment) < 512 and "PULL-DOC-REQ" in fragment:
+                try:
+                    header = json.loads(fragment)
+                except ValueError:
+                    header = None
+                if isinstance(header, dict) and header.get("msgtype") == "PULL-DOC-REQ":
+                    self._pulls += 1
+                    if self._pulls > 1:
+                        return self._refuse_client("asked for the whole document again")
+            return await super().on_message(fragment)
+
+        def _refuse_client(self, why: str) -> None:
+            if not self._closing_for:
+                self._closing_for = why
+                log.warning("websocket closed: its client %s", why)
+                self.close(1008, f"the client {why}")
+
+        _closing_for = ""
+
+        async def write_message(self, message, binary=False, locked=True):
+            """Bokeh's write, closing a connection whose client has not taken one message within
+            ``STM_VIS_WS_SEND_TIMEOUT_S``: Tornado buffers what the client does not read without
+            limit, and Bokeh awaits each write holding the session's document lock."""
+            write = asyncio.ensure_future(super().write_message(message, binary, locked))
+            try:
+                await asyncio.wait_for(asyncio.shield(write), send_timeout)
+            except asyncio.TimeoutError:
+                # The pending write fails when the stream closes; nobody awaits it any more.
+                write.add_done_callback(lambda f: f.cancelled() or f.exception())
+                self._refuse_client(f"read nothing for {send_timeout:.0f} s")  # Tornado aborts the stream 5 s later
+                raise WebSocketClosedError() from None
 
     class LivenessHandler(RequestHandler):
         """``GET /liveness``: 200 from the event loop. ``?endpoint=`` (Panel builds a page for it)

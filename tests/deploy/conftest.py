@@ -54,9 +54,10 @@ def nginx_probe_app(tmp_path_factory) -> Path:
 
 @contextlib.contextmanager
 def nginx_stack(app: Path, tls_cert: tuple[Path, Path], workdir: Path, workers: int = 2,
-                env: dict[str, str] | None = None):
+                env: dict[str, str] | None = None, users: dict[str, str] | None = None):
     """``workers`` workers of ``app`` for one public origin and Debian's nginx (non-daemon
-    child) in front of them, rendered from deploy/nginx/stm-vis.conf: yields (Nginx, workers)."""
+    child) in front of them, rendered from deploy/nginx/stm-vis.conf: yields (Nginx, workers).
+    ``users``: more logins (name: password) beside the test's own."""
     require(Path(NGINX).exists(), f"nginx is not installed at {NGINX} (apt-get install nginx)")
     assert app.name == "app", "deploy/nginx/stm-vis.conf serves the app at /app"
     https_port, http_port = free_port(), free_port()
@@ -80,8 +81,16 @@ def nginx_stack(app: Path, tls_cert: tuple[Path, Path], workdir: Path, workers: 
         htpasswd_dir = Path(tempfile.mkdtemp(prefix="stm-vis-htpasswd-"))
         htpasswd_dir.chmod(0o755)
         htpasswd = write_htpasswd(htpasswd_dir / "htpasswd")
-        site.write_text(render_site_conf([w.port for w in workers], https_port, http_port, *tls_cert,
-                                         htpasswd=htpasswd))
+        for name, password in (users or {}).items():
+            with open(htpasswd, "a") as entries:
+                entries.write(write_htpasswd(htpasswd_dir / "one", name, password).read_text())
+        # Written by nginx's unprivileged workers: outside pytest's 0700 tree too.
+        cache = htpasswd_dir / "cache"
+        cache.mkdir()
+        os.chmod(cache, 0o777)
+        text = render_site_conf([w.port for w in workers], https_port, http_port, *tls_cert, htpasswd=htpasswd)
+        assert text.count("/var/cache/nginx/stm-vis ") == 1, "stm-vis.conf changed: expected its cache path once"
+        site.write_text(text.replace("/var/cache/nginx/stm-vis ", f"{cache} "))
         main = prefix / "nginx.conf"
         main.write_text(nginx_main_conf(prefix, site))
         base = [NGINX, "-p", str(prefix), "-e", str(prefix / "error.log"), "-c", str(main)]
