@@ -513,13 +513,23 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
             ``STM_VIS_WS_SEND_TIMEOUT_S``: Tornado buffers what the client does not read without
             limit, and Bokeh awaits each write holding the session's document lock."""
             write = asyncio.ensure_future(super().write_message(message, binary, locked))
-            try:
-                await asyncio.wait_for(asyncio.shield(write), send_timeout)
-            except asyncio.TimeoutError:
-                # The pending write fails when the stream closes; nobody awaits it any more.
-                write.add_done_callback(lambda f: f.cancelled() or f.exception())
-                self._refuse_client(f"read nothing for {send_timeout:.0f} s")  # Tornado aborts the stream 5 s later
-                raise WebSocketClosedError() from None
+            loop = asyncio.get_running_loop()
+            waited = 0.0
+            # Counted in slices of 1 s, each worth at most 1 s however late it ends: while the
+            # loop itself is held (a page build, a burst of downloads), a client that cannot be
+            # written to is not the one at fault, and its connection must not be closed for it.
+            while not write.done():
+                began = loop.time()
+                await asyncio.wait({write}, timeout=1.0)
+                if write.done():
+                    break
+                waited += min(loop.time() - began, 1.0)
+                if waited >= send_timeout:
+                    # The pending write fails when the stream closes; nobody awaits it any more.
+                    write.add_done_callback(lambda f: f.cancelled() or f.exception())
+                    self._refuse_client(f"read nothing for {send_timeout:.0f} s")  # Tornado aborts the stream 5 s later
+                    raise WebSocketClosedError()
+            return write.result()
 
     class LivenessHandler(RequestHandler):
         """``GET /liveness``: 200 from the event loop. ``?endpoint=`` (Panel builds a page for it)

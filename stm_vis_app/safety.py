@@ -3,8 +3,8 @@
 * :func:`safe` wraps every callback: an unexpected exception is logged on the server (with its
   traceback) and the user sees one plain sentence on the state part it concerns; the session
   keeps working with the last good values.
-* :func:`bound_log_records` truncates every log record of the process (message and traceback)
-  to :data:`MAX_LOG_CHARS`, so a 5 MB value that some library puts into an exception message
+* :func:`bound_log_records` truncates every log record of the process (message and traceback,
+  whichever logger's handler writes it) to :data:`MAX_LOG_CHARS`, so a 5 MB value that some library puts into an exception message
   adds at most a few kB to the log.
 """
 
@@ -70,7 +70,12 @@ _FILTER = _Truncate()
 
 
 def bound_log_records() -> None:
-    """Install the truncation on every handler of the root logger (idempotent)."""
-    for handler in logging.getLogger().handlers:
-        if _FILTER not in handler.filters:
-            handler.addFilter(_FILTER)
+    """Install the truncation on every handler of every logger (idempotent): the root's, and
+    the ones libraries give their own loggers (Panel's ``panel`` logger has a handler of its own
+    and does not propagate; it logged a 2 MB exception message whole)."""
+    loggers = [logging.getLogger()] + [lg for lg in logging.root.manager.loggerDict.values()
+                                       if isinstance(lg, logging.Logger)]
+    for logger in loggers:
+        for handler in logger.handlers:
+            if _FILTER not in handler.filters:
+                handler.addFilter(_FILTER)

@@ -191,6 +191,35 @@ def test_a_5mb_string_in_a_text_input_is_refused_without_freezing_the_worker(wor
     assert "<" * 10_000 not in worker.log()
 
 
+@pytest.mark.slow
+def test_a_2mb_value_for_the_preset_select_adds_little_to_the_log(worker):
+    """Before: a 2 MB value sent to the preset Select added 4 MB to the server log (the value
+    was logged twice). Panel refuses a value that is not one of the options, and its error record
+    quotes the value: it went out whole through Panel's own log handler (2 MB) until every
+    logger's handler got stm_vis_app.safety's cut to MAX_LOG_CHARS."""
+    async def scenario():
+        session = await Session(worker.page_url).open()
+        select = session.find("CustomSelect", css_class="ctl-preset")  # Panel's Select
+        await session.wait_idle(time.perf_counter(), -1, 60)  # the page's later stages have arrived
+        await asyncio.sleep(1)
+        log_before, received = len(worker.log()), session.bytes_received
+        await session.request("PATCH-DOC", {"events": [{"kind": "ModelChanged", "model": {"id": select["id"]},
+                                                        "attr": "value", "new": "x" * 2_000_000}]}, 60)
+        await asyncio.sleep(1.5)  # the refusal, and anything logged after it
+        reply = session.bytes_received - received
+        await session.close()
+        return len(worker.log()) - log_before, reply
+
+    log_growth, reply = run(scenario())
+    print("2 MB preset value:", {"log_growth_bytes": log_growth, "reply_bytes": reply})
+    # A few access and warning lines (each record is cut to 4000 characters): far below the
+    # 4 MB of before, and below the 2 MB that one copy of the value would be.
+    assert log_growth < 20_000, log_growth
+    assert reply < 20_000, reply
+    assert "x" * 5000 not in worker.log()
+    assert worker.alive()
+
+
 # --------------------------------------------------------------------------- 2. searches outliving sessions
 
 

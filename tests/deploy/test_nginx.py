@@ -196,8 +196,8 @@ def test_no_page_without_the_password(nginx):
 
 def test_twenty_wrong_passwords_in_a_burst_get_429(nginx):
     """Each password try is a request for the page (or anything but the public library files),
-    limited to 30 a minute per client with a burst of 10: of 20 sent at once, at most 11 are
-    checked. The limit counts tries, not failures, so a right password in the burst is refused
+    limited to 30 a minute per client and login with a burst of 5: of 20 sent at once, at most 6
+    are checked. The limit counts tries, not failures, so a right password in the burst is refused
     too: guessing runs at 30 tries a minute at most."""
     proxy, _ = nginx
 
@@ -211,7 +211,7 @@ def test_twenty_wrong_passwords_in_a_burst_get_429(nginx):
 
     codes, right_after, other_client = run(scenario())
     assert set(codes) == {401, 429}, codes
-    assert codes.count(401) <= 11 and codes.count(429) >= 9, codes
+    assert codes.count(401) <= 6 and codes.count(429) >= 14, codes
     assert right_after == 429 and other_client == 200
 
 
