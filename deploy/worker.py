@@ -38,7 +38,9 @@ have (deploy/README.md, "Threat model"):
   every ``STM_VIS_WS_PING_S`` and closed when a pong does not come back within that time, and a
   websocket whose client does not read what the server sends (a slow reader: Tornado's write
   buffer has no limit, and Bokeh holds the session's document lock until a message is written)
-  is closed when one message has not gone out within ``STM_VIS_WS_SEND_TIMEOUT_S``.
+  is closed when one message has not gone out within ``STM_VIS_WS_SEND_TIMEOUT_S``, or when
+  more than ``STM_VIS_WS_WRITE_BUFFER_BYTES`` wait to be sent to it (Panel writes many updates
+  straight to Tornado, past the handler and its timeout: only a bound there sees them).
 * **A cheap liveness endpoint.** ``/liveness`` answers from the event loop and nothing else;
   Panel's ``/liveness?endpoint=/app`` built a whole page per request and is refused.
 * **No ``*`` origin**, from the command line or ``BOKEH_ALLOW_WS_ORIGIN``.
@@ -109,6 +111,10 @@ class Limits:
     #: A websocket message not written out within this long (the client reads nothing) closes
     #: the connection [s]; nginx's send_timeout is the same.
     ws_send_timeout_s: float = 30.0
+    #: What one websocket may have waiting to be sent (written by the server, not yet taken by
+    #: the kernel for its client) [bytes]; beyond, the connection is dropped. The dashboard's
+    #: largest message is ~0.25 MB and a whole first page ~0.5 MB.
+    ws_write_buffer_bytes: int = 8 * 2**20
     #: Websocket frames a connection may send per second on average (a Bokeh message is three
     #: or more), and in one burst; beyond, the connection is closed.
     ws_frames_per_s: float = 200.0
@@ -128,6 +134,7 @@ _BOUNDS: dict[str, tuple[str, float, float]] = {
     "idle_timeout_s": ("STM_VIS_IDLE_TIMEOUT_S", 1, 3_600),
     "ws_ping_s": ("STM_VIS_WS_PING_S", 1, 600),
     "ws_send_timeout_s": ("STM_VIS_WS_SEND_TIMEOUT_S", 1, 600),
+    "ws_write_buffer_bytes": ("STM_VIS_WS_WRITE_BUFFER_BYTES", 2**20, 2**30),
     "ws_frames_per_s": ("STM_VIS_WS_FRAMES_PER_S", 1, 100_000),
     "ws_frame_burst": ("STM_VIS_WS_FRAME_BURST", 10, 1_000_000),
 }
@@ -396,12 +403,14 @@ def token_from_subprotocols(header: str | None) -> str | None:
 def build_handlers(gate: AdmissionGate) -> dict[str, type]:
     """Panel's page, autoload and websocket handlers with admission control in front, and a
     liveness handler; keyed by their route in Bokeh's per-application table."""
+    import tornado.escape
     from bokeh.util.token import check_token_signature, get_session_id, get_token_payload
     from panel.io.server import AutoloadJsHandler, DocHandler, WSHandler
     from tornado.web import HTTPError, RequestHandler, authenticated
-    from tornado.websocket import WebSocketClosedError
+    from tornado.websocket import WebSocketClosedError, WebSocketProtocol13
 
     send_timeout = gate.limits.ws_send_timeout_s
+    write_bound = gate.limits.ws_write_buffer_bytes
     frame_rate, frame_burst = gate.limits.ws_frames_per_s, gate.limits.ws_frame_burst
 
     def live_sessions(handler) -> int:
@@ -432,6 +441,39 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
         @authenticated
         async def get(self, *args, **kwargs):
             await self._gated_get(super().get, *args, **kwargs)
+
+    class BoundedWrites(WebSocketProtocol13):
+        """Tornado's websocket protocol with a bound on what waits to be sent to the client.
+
+        Every message to the browser passes here: Bokeh's (through the handler's
+        ``write_message`` below, with its send timeout) and Panel's, which calls Tornado's
+        ``WebSocketHandler.write_message`` itself so that a callback's updates go out at once
+        (holoviz/panel#1148, PR #1170): past the handler, its write lock and its timeout, and
+        without holding the session's lock, so a server-side push (a periodic callback, a
+        progress line) keeps writing to a client that reads nothing. Tornado buffers what the
+        kernel does not take without limit (its IOStream's ``max_write_buffer_size``,
+        tornadoweb/tornado PR #1000, is never set for a websocket). A message's bytes count from
+        its write until its future resolves (Tornado resolves it once the kernel took the last
+        byte); past ``STM_VIS_WS_WRITE_BUFFER_BYTES`` the connection is dropped.
+        """
+
+        waiting = 0
+
+        def write_message(self, message, binary=False):
+            if isinstance(message, dict):
+                message = tornado.escape.json_encode(message)
+            data = tornado.escape.utf8(message)  # what Tornado sends (it does the same)
+            if self.waiting + len(data) > write_bound:
+                self.handler._drop_client(f"has not taken {self.waiting / 2**20:.1f} MiB sent to it")
+                raise WebSocketClosedError()
+            future = super().write_message(data, binary)
+            size = len(data)
+            self.waiting += size
+            future.add_done_callback(lambda _f: self._taken(size))
+            return future
+
+        def _taken(self, n: int) -> None:
+            self.waiting -= n
 
     class GatedWSHandler(WSHandler):
         _ticket: _Ticket | None = None
@@ -478,11 +520,20 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
             self._release_ticket()
             super().on_connection_close()
 
+        def get_websocket_protocol(self):
+            protocol = super().get_websocket_protocol()
+            if type(protocol) is WebSocketProtocol13:
+                return BoundedWrites(self, False, protocol.params)
+            return protocol  # None: a websocket version Tornado refuses
+
         async def on_message(self, fragment):
             """Bokeh's, behind two checks: at most ``STM_VIS_WS_FRAMES_PER_S`` frames a second
             (burst ``STM_VIS_WS_FRAME_BURST``), and the whole document (PULL-DOC-REQ: a few
             bytes that make the worker serialise every model of the session) once per
-            connection, which is what BokehJS asks. Either broken closes the connection."""
+            connection, which is what BokehJS asks. Either broken closes the connection, and
+            nothing more from a connection being closed is handled."""
+            if self._closing_for:
+                return None
             now = time.monotonic()
             self._frames_left = min(frame_burst, self._frames_left + (now - self._frames_at) * frame_rate)
             self._frames_at = now
@@ -506,6 +557,17 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
                 log.warning("websocket closed: its client %s", why)
                 self.close(1008, f"the client {why}")
 
+        def _drop_client(self, why: str) -> None:
+            """Close at once, without the closing handshake, a connection whose client reads
+            nothing: it would not read the close frame either (Tornado would wait 5 s for its
+            answer, handling whatever the client still sends)."""
+            if not self._closing_for:
+                self._closing_for = why
+                log.warning("websocket closed: its client %s", why)
+            stream = getattr(self.ws_connection, "stream", None)
+            if stream is not None:
+                stream.close()
+
         _closing_for = ""
 
         async def write_message(self, message, binary=False, locked=True):
@@ -527,7 +589,7 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
                 if waited >= send_timeout:
                     # The pending write fails when the stream closes; nobody awaits it any more.
                     write.add_done_callback(lambda f: f.cancelled() or f.exception())
-                    self._refuse_client(f"read nothing for {send_timeout:.0f} s")  # Tornado aborts the stream 5 s later
+                    self._drop_client(f"read nothing for {send_timeout:.0f} s")
                     raise WebSocketClosedError()
             return write.result()
 

@@ -105,8 +105,16 @@ class Watch:
 
     async def _slider(self):
         slider = self.session.find(**PROBE)
+        # Never the value the slider has: setting it again is no change, Panel answers nothing,
+        # and the wait would be counted as an update that never came. (The page starts at 10,
+        # which is also the counter's first value: that was once mistaken for a stalled worker.)
+        last = slider.get("attributes", {}).get("value")
+        assert last is not None, "the probe slider's value is not in the document"
         while not self._stop.is_set():
-            value = 10.0 + next(_FRESH) % 80  # never the value before: every change is answered
+            value = 10.0 + next(_FRESH) % 80
+            if value == last:
+                value = 10.0 + next(_FRESH) % 80
+            last = value
             try:
                 self.updates.append(await self.session.change(slider["id"], {"value": value, "value_throttled": value},
                                                               timeout=10))
@@ -268,8 +276,11 @@ def finite(xs):
 
 
 #: A probe app with a second slider whose every move sends the client 2 MB (what a slow reader
-#: is made to buffer), beside the probe slider of the other session (a 400-point line).
+#: is made to buffer), beside the probe slider of the other session (a 400-point line), and a
+#: toggle that starts a push from the server: 1 MiB of text every 100 ms through a Panel pane,
+#: which Panel writes to Tornado itself (what a periodic callback or a progress line does).
 SLOW_APP = """
+import os
 import numpy as np
 import panel as pn
 from bokeh.models import ColumnDataSource
@@ -286,7 +297,14 @@ heavy.param.watch(lambda e: setattr(big, "data", dict(y=np.random.default_rng(in
 plot = figure(height=200, width=300)
 plot.line("x", "y", source=line)
 plot.scatter(x=0, y="y", source=big)
-pn.Column(probe, heavy, pn.pane.Bokeh(plot)).servable(title="slow")
+text = pn.pane.Str("", css_classes=["push-text"])
+push = pn.widgets.Toggle(name="push", css_classes=["push-toggle"])
+pushing = []
+def start_push(event):
+    if event.new and not pushing:
+        pushing.append(pn.state.add_periodic_callback(lambda: setattr(text, "object", os.urandom(2**19).hex()), 100))
+push.param.watch(start_push, "value")
+pn.Column(probe, heavy, push, pn.pane.Bokeh(plot), text).servable(title="slow")
 """
 
 
@@ -466,11 +484,102 @@ def test_a_websocket_that_reads_nothing_is_closed(probe_worker):
     # by less than 40 MiB (a page session is ~10 MiB).
     assert rss_after - rss_before < 40 * 2**20, summary
     assert server.alive()
-    # Open: while the attacker's write is stalled (until the send timeout closes it), another
-    # session's slider updates go unanswered, although the loop stays live (/liveness above).
-    # The cause is not found yet; the send timeout bounds it (5 s here, 30 s by default).
-    if not (len(watch.updates) >= 5 and max(watch.updates) <= 1.0):
-        pytest.xfail(f"another session's updates wait while a slow reader's write is stalled: {summary}")
+    # While the attacker's write is stalled (until the send timeout drops it) the other session
+    # is answered as usual: its session lock and its socket are its own. (The updates once seen
+    # "unanswered" here were the probe's first value, the slider's own: no change, no answer.)
+    watch.check_goals(summary)
+
+
+def test_panel_still_writes_pane_updates_to_tornado_itself():
+    """Canary for deploy/worker.py's BoundedWrites: Panel sends a pane's update by calling
+    Tornado's ``WebSocketHandler.write_message`` on the socket (holoviz/panel#1148, PR #1170),
+    not through the handler's own ``write_message``, so the worker's send timeout never sees
+    it and only a bound in the protocol, which every write passes, does. If this fails, Panel
+    writes another way: check whether the bound is still what stops a server push."""
+    import inspect
+
+    from panel.io import document
+
+    assert "WebSocketHandler.write_message(socket" in inspect.getsource(document.dispatch_tornado)
+
+
+async def push_to_a_reader_of_nothing(page_url: str, *, seconds: float, source: str) -> dict:
+    """A session that starts the server's push, then reads nothing for ``seconds`` and sends
+    nothing either (so no reply of Bokeh's, and no send timeout, is involved); then whether the
+    server has dropped it: it has if the connection ends within 5 s of reading again."""
+    attacker = await Session(page_url, source_ip=source).open()
+    toggle = attacker.find("Toggle", css_class="push-toggle")
+    await attacker.request("PATCH-DOC", {"events": [{"kind": "ModelChanged", "model": {"id": toggle["id"]},
+                                                     "attr": "active", "new": True}]})
+    attacker._reader.cancel()  # reads nothing from now on
+    with contextlib.suppress(asyncio.CancelledError):
+        await attacker._reader
+    await asyncio.sleep(seconds)
+    closed, drained, end = False, 0, time.monotonic() + 5
+    with contextlib.suppress(Exception):
+        while time.monotonic() < end:
+            msg = await asyncio.wait_for(attacker._ws.read_message(), max(0.1, end - time.monotonic()))
+            if msg is None:
+                closed = True
+                break
+            drained += len(msg)
+    attacker._ws.close()
+    return {"closed": closed, "drained_mib": round(drained / 2**20, 1)}
+
+
+@pytest.fixture(scope="module")
+def unbounded_worker(tmp_path_factory):
+    """The probe app on a worker whose write bound is as high as it goes (1 GiB): the control."""
+    app = tmp_path_factory.mktemp("slow-app-unbounded") / "slow"
+    app.mkdir()
+    (app / "main.py").write_text(SLOW_APP)
+    env = {"STM_VIS_LOG_LEVEL": "warning", "STM_VIS_WS_PING_S": "600", "STM_VIS_WS_WRITE_BUFFER_BYTES": str(2**30)}
+    with serve(app, env=env, log_dir=tmp_path_factory.mktemp("slow-unbounded")) as server:
+        yield server
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("bound", ["default", "control"])
+def test_a_server_push_to_a_websocket_that_reads_nothing_is_dropped_at_the_write_bound(probe_worker,
+                                                                                        unbounded_worker, bound):
+    """Panel writes a pane's updates to Tornado itself (holoviz/panel#1148), past Bokeh's write
+    lock and the worker's send timeout, and without the session's lock: a push from the server
+    (here 1 MiB every 100 ms) keeps writing to a client that reads nothing, and Tornado keeps
+    all of it. The worker drops such a connection once more than STM_VIS_WS_WRITE_BUFFER_BYTES
+    (8 MiB) wait. The control, the same attack on a worker with a 1 GiB bound, shows that the
+    measurement can tell: there the connection stays and the worker's memory grows by tens of
+    MiB in the same 8 s (only the ping, every 600 s here and 20 s by default, would end it)."""
+    server = probe_worker if bound == "default" else unbounded_worker
+
+    async def scenario():
+        other = await Session(server.page_url).open()
+        rss_before = rss_bytes(server.pid)
+        async with Watch(f"{server.base_url}/liveness", other, seconds=8) as watch:
+            attack = asyncio.get_running_loop().create_task(
+                push_to_a_reader_of_nothing(server.page_url, seconds=8, source="127.0.0.45"))
+            await asyncio.sleep(7.5)
+            rss_held = rss_bytes(server.pid)
+        result = await attack
+        await other.close()
+        return watch, result, rss_before, rss_held
+
+    watch, attack, rss_before, rss_held = run(scenario())
+    growth = rss_held - rss_before
+    summary = {**watch.summary(), **attack, "rss_growth_mib": round(growth / 2**20, 1)}
+    print("server push to a reader of nothing", bound, summary)
+    watch.check_goals(summary)
+    assert server.alive()
+    if bound == "default":
+        assert attack["closed"], summary
+        assert "has not taken" in server.log(), server.log()[-2000:]
+        # What waits for it is bounded: 8 MiB in the worker plus one push, beside the kernel's
+        # socket buffers (a few MiB on loopback), and the session's own ~10 MiB.
+        assert growth < 40 * 2**20, summary
+    else:
+        assert not attack["closed"], summary
+        assert "has not taken" not in server.log()
+        # 1 MiB every 100 ms for ~7 s, less what the kernel's buffers took: ~60 MiB.
+        assert growth > 40 * 2**20, summary
 
 
 @pytest.mark.slow
