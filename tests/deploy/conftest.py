@@ -118,6 +118,13 @@ def nginx_stack(app: Path, tls_cert: tuple[Path, Path], workdir: Path, workers: 
             shutil.rmtree(htpasswd_dir, ignore_errors=True)
 
 
+@pytest.fixture(scope="session")
+def make_nginx_stack():
+    """:func:`nginx_stack` for test modules: ``from conftest import`` would find whichever
+    conftest.py pytest imported first under that name (tests/app's, when both run)."""
+    return nginx_stack
+
+
 @pytest.fixture(scope="module")
 def nginx(nginx_probe_app, tls_cert, tmp_path_factory):
     """nginx + two probe workers shared by a module's tests that leave them as they found

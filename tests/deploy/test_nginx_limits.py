@@ -6,6 +6,11 @@ that never read an answer. nginx closes a head not complete within ``client_head
 (10 s) and a client that has read nothing for ``send_timeout`` (30 s); while that goes on, the
 monitor's ``/liveness`` through nginx and another user's slider stay within the issue's goals.
 
+Connection and websocket limits: a login's open websockets (``limit_conn``, 20), its websocket
+upgrades (``limit_req``, 60 a minute, burst 20), an address's upgrades whatever the login
+(600 a minute, burst 100), a login's open connections (64, held by downloads it does not read),
+and the worker's websocket ping (a client that never answers is dropped) through nginx.
+
 A lab behind one NAT address: every student comes from the same address. nginx's limits count
 per address *and* login (``$binary_remote_addr$remote_user``), with a per-address ceiling above
 them, so twenty students all get in, and one who goes over their own limit is refused alone,
@@ -15,11 +20,13 @@ with a short page that says what to do.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
+import socket
+import ssl
 import time
 
 import pytest
-from conftest import nginx_stack
 from test_slow_clients import (
     NGINX_HEADER_TIMEOUT_S,
     NGINX_SEND_TIMEOUT_S,
@@ -29,8 +36,9 @@ from test_slow_clients import (
     page_head,
     plotly_path,
 )
+from tornado.httpclient import HTTPClientError
 
-from stm_vis_testkit.bokeh_client import Session
+from stm_vis_testkit.bokeh_client import TOKEN_RE, Session
 from stm_vis_testkit.nginx import basic_auth_header
 from stm_vis_testkit.server import rss_bytes
 
@@ -42,11 +50,17 @@ def run(coro, timeout: float = 240):
     return asyncio.run(asyncio.wait_for(coro, timeout))
 
 
+#: The lab's workers ping every 5 s (20 s by default) so that the ping test takes seconds; every
+#: other client here answers pings as a browser does (Tornado's client, in its read loop).
+LAB_PING_S = 5.0
+
+
 @pytest.fixture(scope="module")
-def lab(nginx_probe_app, tls_cert, tmp_path_factory):
+def lab(nginx_probe_app, tls_cert, tmp_path_factory, make_nginx_stack):
     """nginx and two probe workers, with twenty students and mallory in the password file."""
-    with nginx_stack(nginx_probe_app, tls_cert, tmp_path_factory.mktemp("lab"),
-                     users={**STUDENTS, MALLORY[0]: MALLORY[1]}) as stack:
+    with make_nginx_stack(nginx_probe_app, tls_cert, tmp_path_factory.mktemp("lab"),
+                     users={**STUDENTS, MALLORY[0]: MALLORY[1]},
+                     env={"STM_VIS_WS_PING_S": f"{LAB_PING_S:g}"}) as stack:
         yield stack
 
 
@@ -200,3 +214,204 @@ async def fetch(proxy, path: str, login: tuple[str, str], source: str) -> tuple[
         return response.code, response.body
     except HTTPClientError as error:
         return error.code, error.response.body if error.response is not None else b""
+
+
+# --------------------------------------------------------------------------- connections and websockets
+
+
+def nginx_refusals(proxy, zone: str) -> int:
+    """How many refusals nginx logged for ``zone`` (limit_req and limit_conn log each one)."""
+    return proxy.error_log().count(f'zone "{zone}"')
+
+
+async def page_token(proxy, login: tuple[str, str], source: str) -> str:
+    html = await user_session(proxy, *login, source).fetch_page()
+    match = TOKEN_RE.search(html)
+    assert match, html[:300]
+    return match.group(1)
+
+
+async def upgrade(proxy, login: tuple[str, str], source: str, token: str) -> tuple[int, Session | None]:
+    """One websocket upgrade through nginx: (101, the open session) or (refusal code, None)."""
+    session = user_session(proxy, *login, source)
+    try:
+        await session.connect(session.ws_url, token)
+    except HTTPClientError as error:
+        return error.code, None
+    return 101, session
+
+
+@pytest.mark.slow
+def test_a_login_holds_at_most_twenty_websockets(lab):
+    """``limit_conn stm_vis_ws_conn 20``: twenty websockets of one login from one address open
+    (within the upgrade burst of 20), the 21st is refused by the connection limit (nginx's log
+    names that zone, not the rate's), another login from the same address still gets one, and
+    once one of the twenty closes the login may open one again."""
+    proxy, _ = lab
+    nat, login = "127.0.0.70", list(STUDENTS.items())[2]
+
+    async def scenario():
+        token = await page_token(proxy, login, nat)
+        opened = []
+        for _ in range(20):  # twenty tabs' websockets, each to the same session: a page per tab would spend the page limit
+            code, session = await upgrade(proxy, login, nat, token)
+            assert code == 101, code
+            opened.append(session)
+        conn_before, rate_before = nginx_refusals(proxy, "stm_vis_ws_conn"), nginx_refusals(proxy, "stm_vis_ws")
+        over, _ = await upgrade(proxy, login, nat, token)
+        await asyncio.sleep(0.5)  # nginx writes its log line
+        conn_refused = nginx_refusals(proxy, "stm_vis_ws_conn") - conn_before
+        rate_refused = nginx_refusals(proxy, "stm_vis_ws") - rate_before
+        other_code, other = await upgrade(proxy, list(STUDENTS.items())[3], nat,
+                                          await page_token(proxy, list(STUDENTS.items())[3], nat))
+        await opened.pop().close()
+        await asyncio.sleep(1.5)  # nginx sees the close; the upgrade rate regains a request a second
+        again_code, again = await upgrade(proxy, login, nat, token)
+        for session in [*opened, other, again]:
+            if session is not None:
+                await session.close()
+        return over, conn_refused, rate_refused, other_code, again_code
+
+    over, conn_refused, rate_refused, other_code, again_code = run(scenario())
+    summary = {"21st": over, "conn_refusals_logged": conn_refused, "rate_refusals_logged": rate_refused,
+               "other_login": other_code, "after_one_closed": again_code}
+    print("websockets per login", summary)
+    assert over == 429 and conn_refused == 1 and rate_refused == 0, summary
+    assert other_code == 101 and again_code == 101, summary
+
+
+@pytest.mark.slow
+def test_websocket_upgrades_are_rate_limited_per_login_and_per_address(lab):
+    """``limit_req stm_vis_ws`` (60 a minute per login, burst 20): 30 upgrades at once from one
+    login, each refused by the worker (a token it did not sign: 403, so no connection stays
+    open to count), get at most 21 answers from the worker and 429 for the rest.
+    ``stm_vis_ws_ip`` (600 a minute per address, burst 100): 150 upgrades at once with a new
+    invented login each (every one a 401 from nginx's password check, which comes after the
+    limits) are held by the address's ceiling."""
+    proxy, _ = lab
+    login = list(STUDENTS.items())[4]
+
+    async def scenario():
+        t0 = time.monotonic()
+        one_login = await asyncio.gather(*(upgrade(proxy, login, "127.0.0.71", "not-a-token") for _ in range(30)))
+        took_login = time.monotonic() - t0
+        t0 = time.monotonic()
+        invented = await asyncio.gather(*(upgrade(proxy, (f"nobody{i}", "guess"), "127.0.0.72", "not-a-token")
+                                          for i in range(150)))
+        return [c for c, _ in one_login], took_login, [c for c, _ in invented], time.monotonic() - t0
+
+    one_login, took_login, invented, took_invented = run(scenario())
+    summary = {"one_login": {c: one_login.count(c) for c in set(one_login)}, "one_login_s": round(took_login, 2),
+               "invented": {c: invented.count(c) for c in set(invented)}, "invented_s": round(took_invented, 2)}
+    print("websocket upgrade rates", summary)
+    # The burst (20) plus the one the rate allows, plus one a second while the 30 were sent.
+    assert set(one_login) == {403, 429} and one_login.count(403) <= 21 + took_login + 1, summary
+    assert set(invented) == {401, 429}, summary
+    assert invented.count(401) <= 101 + 10 * took_invented + 1 and invented.count(429) >= 20, summary
+
+
+async def held_downloads(proxy, path: str, *, login: tuple[str, str], source: str, connections: int) -> list[int]:
+    """``connections`` requests for ``path`` by clients with a 4 kB receive window that read the
+    status line and nothing more, all open at once; the status of each, then all are closed."""
+    tls = ssl.create_default_context(cafile=proxy.cafile)
+    auth = basic_auth_header(*login)
+    streams, codes = [], []
+    loop = asyncio.get_running_loop()
+    for _ in range(connections):
+        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # before connect: a small window
+        sock.bind((source, 0))
+        sock.setblocking(False)
+        await loop.sock_connect(sock, ("127.0.0.1", proxy.https_port))
+        reader, writer = await asyncio.open_connection(sock=sock, ssl=tls, server_hostname="127.0.0.1")
+        head = [f"GET {path} HTTP/1.1", f"Host: 127.0.0.1:{proxy.https_port}"] + [f"{k}: {v}" for k, v in auth.items()]
+        writer.write(("\r\n".join(head) + "\r\n\r\n").encode())
+        await writer.drain()
+        streams.append((reader, writer))
+    for reader, _ in streams:
+        line = await asyncio.wait_for(reader.readline(), 20)
+        codes.append(int(line.split()[1]) if line.startswith(b"HTTP/") else 0)
+    for _, writer in streams:
+        writer.close()
+        with contextlib.suppress(Exception):
+            await asyncio.wait_for(writer.wait_closed(), 2)
+    return codes
+
+
+@pytest.mark.slow
+def test_a_login_holds_at_most_64_connections(lab):
+    """``limit_conn stm_vis_conn 64``: 70 downloads of plotly.js (4.6 MB, from nginx's cache) by
+    one login from one address that read nothing keep their connections busy: 64 are served,
+    6 refused with 429, and nginx's log names the connection zone."""
+    proxy, _ = lab
+    login = list(STUDENTS.items())[5]
+    before = nginx_refusals(proxy, "stm_vis_conn")
+
+    async def scenario():
+        codes = await held_downloads(proxy, plotly_path(), login=login, source="127.0.0.73", connections=70)
+        await asyncio.sleep(0.5)
+        return codes
+
+    codes = run(scenario())
+    refused = nginx_refusals(proxy, "stm_vis_conn") - before
+    summary = {**{c: codes.count(c) for c in set(codes)}, "conn_refusals_logged": refused}
+    print("connections per login", summary)
+    assert codes.count(200) == 64 and codes.count(429) == 6, summary
+    assert refused == 6, summary
+
+
+async def silent_websocket(proxy, login: tuple[str, str], source: str) -> float:
+    """A websocket through nginx that reads what comes but never answers a ping (no pong, no
+    frame at all); seconds until the connection ends."""
+    token = await page_token(proxy, login, source)
+    tls = ssl.create_default_context(cafile=proxy.cafile)
+    reader, writer = await open_tcp_tls(proxy, source, tls)
+    head = ["GET /app/ws HTTP/1.1", f"Host: 127.0.0.1:{proxy.https_port}", "Upgrade: websocket",
+            "Connection: Upgrade", "Sec-WebSocket-Version: 13", "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==",
+            f"Origin: https://127.0.0.1:{proxy.https_port}", f"Sec-WebSocket-Protocol: bokeh, {token}"]
+    head += [f"{k}: {v}" for k, v in basic_auth_header(*login).items()]
+    writer.write(("\r\n".join(head) + "\r\n\r\n").encode())
+    await writer.drain()
+    status = await asyncio.wait_for(reader.readline(), 20)
+    assert b" 101 " in status, status
+    opened = time.monotonic()
+    try:
+        while await asyncio.wait_for(reader.read(65536), 4 * LAB_PING_S + 15):
+            pass
+    finally:
+        writer.close()
+    return time.monotonic() - opened
+
+
+async def open_tcp_tls(proxy, source: str, tls: ssl.SSLContext):
+    return await asyncio.open_connection("127.0.0.1", proxy.https_port, local_addr=(source, 0), ssl=tls,
+                                         server_hostname="127.0.0.1")
+
+
+@pytest.mark.slow
+def test_a_websocket_that_never_answers_a_ping_is_closed_through_nginx(lab):
+    """The worker pings every STM_VIS_WS_PING_S (5 s here) and closes a websocket whose pong has
+    not come within as long (Tornado's websocket_ping_timeout); after its close frame it waits
+    5 s for the client's answer, then drops the connection, and nginx passes that on. A client
+    that reads but never answers is gone within 2 × 5 + 5 s; one that answers (Tornado's client,
+    as a browser) is still there, and its slider still answered."""
+    proxy, _ = lab
+    login = list(STUDENTS.items())[6]
+
+    async def scenario():
+        polite = await user_session(proxy, *list(STUDENTS.items())[7], "127.0.0.75").open()
+        lasted = await silent_websocket(proxy, login, "127.0.0.74")
+        slider = polite.find("Slider", css_class="probe-slider")
+        answered = await polite.change(slider["id"], {"value": 33.0, "value_throttled": 33.0}, timeout=10)
+        still_open = not polite.closed.is_set()
+        await polite.close()
+        return lasted, still_open, answered
+
+    lasted, still_open, answered = run(scenario())
+    summary = {"silent_lasted_s": round(lasted, 2), "polite_open": still_open, "polite_update_s": round(answered, 3),
+               "load": [round(x, 2) for x in __import__("os").getloadavg()]}
+    print("websocket ping through nginx", summary)
+    # At least interval + timeout (10 s) less the page-to-upgrade gap; at most that plus Tornado's
+    # 5 s close wait and 3 s of a loaded machine's slack. The polite client outlived it (> 10 s).
+    assert 2 * LAB_PING_S - 1 <= lasted <= 2 * LAB_PING_S + 5 + 3, summary
+    assert still_open, summary
