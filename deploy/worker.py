@@ -113,7 +113,8 @@ class Limits:
     ws_send_timeout_s: float = 30.0
     #: What one websocket may have waiting to be sent (written by the server, not yet taken by
     #: the kernel for its client) [bytes]; beyond, the connection is dropped. The dashboard's
-    #: largest message is ~0.25 MB and a whole first page ~0.5 MB.
+    #: first page and its first views come to ~0.5 MB in all (largest message 0.25 MB,
+    #: measured); the surface and the map at the grid limit are 200 000 16-bit codes, 0.4 MB each.
     ws_write_buffer_bytes: int = 8 * 2**20
     #: Websocket frames a connection may send per second on average (a Bokeh message is three
     #: or more), and in one burst; beyond, the connection is closed.
