@@ -23,6 +23,10 @@ from stm_vis_app.views.status import StatusView
 
 log = logging.getLogger("stm_vis.app")
 
+#: Shown below the first tab's first views until the rest of the tab is built (after the first paint).
+LATER_NOTE = ("<div role='status' style='color:#57606a;font-size:13px'>Loading the modes, the static sag, the 3D surface, "
+              "the map and the peak trend…</div>")
+
 #: Once the first page is drawn, the browser fetches and runs plotly.js (the 3D surface's 3.5 MB
 #: library) while the server builds the rest of the first tab, instead of after it.
 PLOTLY_EARLY_JS = surface3d.LOAD_PLOTLY_JS + """
@@ -105,6 +109,8 @@ class Page:
             holder.objects = [tab.layout(dict(self.views), self)]
         if first_paint:
             self._later[tab_id] = [cls.name for cls in registry.views_of_tab(tab_id) if cls.name not in self.views]
+            holder.objects[0].append(pn.pane.HTML(LATER_NOTE, css_classes=["tab-later-note"], sizing_mode="stretch_width",
+                                                  margin=(6, 12)))
         elif tab.later is not None:
             self._finish_tab(tab)
 
@@ -113,7 +119,9 @@ class Page:
         for cls in registry.views_of_tab(tab.id):
             if cls.name not in self.views:
                 self._add(cls)
-        self.tab_holder(tab.id).objects[0].extend(tab.later(dict(self.views), self))
+        column = self.tab_holder(tab.id).objects[0]
+        keep = [obj for obj in column.objects if "tab-later-note" not in getattr(obj, "css_classes", ())]
+        column.objects = [*keep, *tab.later(dict(self.views), self)]
 
     @property
     def pending_views(self) -> list[str]:

@@ -40,7 +40,8 @@ def test_the_first_page_has_only_the_stage_0_views_of_the_first_tab(served):
     assert "bode" in built and not (LATER & built)
     assert {cls.name for cls in registry.views_of_tab("design") if cls.stage == 0} <= built
     assert {cls.name for cls in registry.views_of_tab(None)} <= built  # sidebar, key strip, address
-    assert len(design_column(served).objects) == 1  # the Bode card
+    first = design_column(served).objects
+    assert len(first) == 2 and "tab-later-note" in first[1].css_classes  # the Bode card, and what is coming
     assert served.scheduler.slots["bode"].ever_drawn  # drawn into the first page
 
 
@@ -54,7 +55,8 @@ def test_the_status_is_busy_until_the_rest_is_built_and_drawn(served):
     served.after_first_paint()
     assert served.started == [True]  # then the scheduler brings every view up to date
     assert served.pending_views == [] and LATER <= set(served.views)
-    assert len(design_column(served).objects) > 1
+    later = design_column(served).objects
+    assert len(later) > 2 and not any("tab-later-note" in o.css_classes for o in later)  # the note went
     assert served.status.current["busy"]  # built, not drawn yet
     served.scheduler.run_now()
     status = served.status.current
@@ -66,7 +68,8 @@ def test_without_a_server_the_whole_tab_is_built_at_once():
     page = Page()
     try:
         assert LATER <= set(page.views) and page.pending_views == []
-        assert len(design_column(page).objects) > 1
+        column = design_column(page).objects
+        assert len(column) > 2 and not any("tab-later-note" in o.css_classes for o in column)
         assert not page.status.current["busy"]
     finally:
         page.close()
