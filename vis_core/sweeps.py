@@ -8,6 +8,7 @@ cache-sized blocks of the grid only.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -84,6 +85,19 @@ _PEAK_SPAN_LOW = 1.0 / 30.0
 _PEAK_SPAN_LOW_WIDE = 1e-4
 _PEAK_SPAN_HIGH = 3.0
 _PEAK_POINTS_PER_DECADE = 200
+#: Below f_1/3 the grid has 50 points per decade: no natural frequency lies below f_1, and a
+#: maximum down there is a viscous one of heavy damping, broad (its slope changes by ~1 per
+#: unit of ln f), so a sample 0.023 in ln f from its top is ≲ 0.003 dB below it. A quarter
+#: of the grid's points, and half of the widened grid's, went to this smooth region.
+_PEAK_SPAN_SPARSE = 1.0 / 3.0
+_PEAK_POINTS_PER_DECADE_SPARSE = 50
+#: Besides the grid's best sample, its next-highest local maximum is refined too where it is
+#: sampled within this much of the best [dB]. A maximum that non-proportional damping moves
+#: off its natural frequency can be narrower than a grid step, and its best sample then lies
+#: below its top: by up to 1.4 dB over 300 random designs (1–12 stages, per-stage M, C, η)
+#: × 61 K. Two such peaks are told apart by their refined tops, not by where the grid fell;
+#: before, 4 of those 18 300 rows gave the lower of two peaks (0.03–0.8 dB lower).
+_PEAK_SECOND_DB = 3.0
 #: Grid points per row counted against MAX_GRID_POINTS: the widened grid has at most
 #: about 1600 (1100 for six equal stages, 1600 for MAX_STAGES = 200).
 _PEAK_GRID_BOUND = 2000
@@ -99,7 +113,7 @@ _GOLDEN_ITERATIONS = 45
 #: below float64 rounding; what is left is the rounding of s at its root (≲ 1e-15 on
 #: the tested designs).
 _NEWTON_RTOL = 1e-14
-#: Newton steps allowed per row: from the best grid sample the designs tested need 3–6;
+#: Newton steps allowed per row: from the better start point the designs tested need 3–5;
 #: a bisection step halves the bracket, so 60 reach any float64 resolution, and a row
 #: that still has not converged falls back to golden section.
 _NEWTON_MAX_STEPS = 60
@@ -176,20 +190,65 @@ def _log_slope(
     return s.reshape(shape), (s + w * w * d.second[:, 0].real).reshape(shape)
 
 
+class _Candidates(NamedTuple):
+    """One candidate maximum per row of the coarse grid: its bracket [a, b] [Hz] (the samples
+    either side), two start points (the sample, the parabola's vertex), the lowest dB between
+    DC (0 dB) and it (the base of its prominence), its sampled dB and its grid index (at)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    starts: np.ndarray
+    base: np.ndarray
+    grid_db: np.ndarray
+    at: np.ndarray
+
+    def put(self, rows: np.ndarray, other: _Candidates) -> None:
+        for mine, theirs in zip(self, other):
+            mine[..., rows] = theirs
+
+
+def _candidate(grid, db, i) -> _Candidates:
+    rows = np.arange(grid.shape[0])
+    ic = np.clip(i, 1, grid.shape[1] - 2)
+    left = np.where(np.arange(grid.shape[1])[None, :] < i[:, None], db, np.inf).min(axis=1)
+    a, f1, b = grid[rows, ic - 1], grid[rows, ic], grid[rows, ic + 1]
+    starts = np.stack([f1, _vertex(a, f1, b, db[rows, ic - 1], db[rows, ic], db[rows, ic + 1])])
+    return _Candidates(a, b, starts, np.minimum(0.0, left), db[rows, i], i)
+
+
 def _coarse_search(stack, modes_hz, scale, k, c, rel_low):
-    """Coarse grid per row: the bracket around each row's maximum, its index, the lowest
-    dB between DC (0 dB) and it (the base of its prominence), the best sample and its dB."""
-    lo, hi = modes_hz[0] * rel_low, modes_hz[-1] * _PEAK_SPAN_HIGH
-    points = int(np.ceil(np.log10(hi / lo) * _PEAK_POINTS_PER_DECADE)) + 1
-    base = np.concatenate([np.logspace(np.log10(lo), np.log10(hi), points), modes_hz])
+    """Coarse grid per row: its best sample and its next-highest local maximum (:class:`_Candidates`),
+    whether that second one is within :data:`_PEAK_SECOND_DB` of the best, and the grid's size."""
+    lo, mid, hi = modes_hz[0] * rel_low, modes_hz[0] * _PEAK_SPAN_SPARSE, modes_hz[-1] * _PEAK_SPAN_HIGH
+    sparse = int(np.ceil(np.log10(mid / lo) * _PEAK_POINTS_PER_DECADE_SPARSE))
+    points = int(np.ceil(np.log10(hi / mid) * _PEAK_POINTS_PER_DECADE)) + 1
+    base = np.concatenate(
+        [
+            np.logspace(np.log10(lo), np.log10(mid), sparse, endpoint=False),
+            np.logspace(np.log10(mid), np.log10(hi), points),
+            modes_hz,
+        ]
+    )
     grid = np.sort(base)[None, :] * scale
     db = _top_db_rows(stack, grid, k, c)
     rows = np.arange(grid.shape[0])
-    size = grid.shape[1]
     i = np.argmax(db, axis=1)
-    ic = np.clip(i, 1, size - 2)
-    left = np.where(np.arange(size)[None, :] < i[:, None], db, np.inf).min(axis=1)
-    return grid[rows, ic - 1], grid[rows, ic + 1], i, size, np.minimum(0.0, left), grid[rows, ic], db[rows, i]
+    inner = db[:, 1:-1]
+    local = (inner > db[:, :-2]) & (inner >= db[:, 2:])
+    local[rows, i - 1] = False  # the best sample itself (at i ≥ 1; i = 0 is the edge, not inner)
+    j = np.argmax(np.where(local, inner, -np.inf), axis=1) + 1
+    second = local.any(axis=1) & (db[rows, j] >= db[rows, i] - _PEAK_SECOND_DB)
+    return _candidate(grid, db, i), _candidate(grid, db, j), second, grid.shape[1]
+
+
+def _vertex(a, f1, b, ya, y1, yb):
+    """The vertex [Hz] of the parabola in ln f through three samples (f1 where it has none
+    inside (a, b)): a start point for the root search as good as the grid is fine."""
+    xa, x1, xb = np.log(a), np.log(f1), np.log(b)
+    p, q = (x1 - xa) * (y1 - yb), (x1 - xb) * (y1 - ya)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = x1 - 0.5 * ((x1 - xa) * p - (x1 - xb) * q) / (p - q)
+    return np.where((x > xa) & (x < xb), np.exp(x), f1)
 
 
 def _golden(stack: Stack, a: np.ndarray, b: np.ndarray, k: np.ndarray | None, c: np.ndarray | None) -> np.ndarray:
@@ -217,7 +276,8 @@ def _take(x: np.ndarray | None, idx: np.ndarray) -> np.ndarray | None:
 
 
 def _slope_root(stack: Stack, a, b, f0, k, c) -> np.ndarray:
-    """The root of d ln|T|/d ln f inside each bracket [a, b] [Hz], from f0 ∈ (a, b).
+    """The root of d ln|T|/d ln f inside each bracket [a, b] [Hz], from the better of two
+    start points f0 (shape (2, rows), in (a, b)).
 
     Safeguarded Newton (the "rtsafe" of Press et al., Numerical Recipes, 3rd ed., 2007,
     sect. 9.4), vectorised over rows: each step is Newton's on the analytic slope and its
@@ -235,12 +295,19 @@ def _slope_root(stack: Stack, a, b, f0, k, c) -> np.ndarray:
     whole search); scipy.optimize.newton's array mode has no bracket and no relative
     tolerance, and it switches to its scalar mode for one row.
     """
-    # the bracket's ends and the start point in one kernel pass: 3 points per row
-    s, ds = _log_slope(stack, np.stack([a, b, f0]), k, c)
+    # the bracket's ends and both start points in one kernel pass: 4 points per row
+    s, ds = _log_slope(stack, np.concatenate([[a, b], f0]), k, c)
     clean = (s[0] > 0) & (s[1] < 0)
+    # start where Newton's first step is shorter (the vertex, unless the peak is narrower
+    # than the grid and the sample at its natural frequency is nearer)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        first = np.where(ds[2:] < 0, np.abs(s[2:] / ds[2:]), np.inf)
+    pick = 2 + (first[1] < first[0])
+    cols = np.arange(a.size)
+    s, ds, f0 = s[pick, cols], ds[pick, cols], f0[pick - 2, cols]
     out = np.full(a.shape, np.nan)
     idx = np.nonzero(clean)[0]
-    lo, hi, f, sf, dsf = a[idx], b[idx], f0[idx], s[2, idx], ds[2, idx]
+    lo, hi, f, sf, dsf = a[idx], b[idx], f0[idx], s[idx], ds[idx]
     k, c = _take(k, idx), _take(c, idx)
     prev_f, prev_s, small_newton = f, np.full(f.shape, np.inf), np.zeros(f.shape, bool)
     for _ in range(_NEWTON_MAX_STEPS):
@@ -297,8 +364,9 @@ def _peaks(
 
     modes = natural_frequencies(stack if stiffness is None else stack.with_stiffness(1.0))
     scale = np.ones((1, 1)) if stiffness is None else np.sqrt(stiffness)[:, None]  # f ∝ √K when every K_i = K
-    a, b, i, size, base, f0, grid_max = _coarse_search(stack, modes, scale, stiffness, damping, _PEAK_SPAN_LOW)
-    at_edge = i == 0
+    best, second, has_second, size = _coarse_search(stack, modes, scale, stiffness, damping, _PEAK_SPAN_LOW)
+    last = np.full(best.at.shape, size - 1)
+    at_edge = best.at == 0
     if np.any(at_edge):
         sub = np.nonzero(at_edge)[0]
         wide = _coarse_search(
@@ -309,19 +377,29 @@ def _peaks(
             _take(damping, sub),
             _PEAK_SPAN_LOW_WIDE,
         )
-        a[sub], b[sub], base[sub], f0[sub], grid_max[sub] = wide[0], wide[1], wide[4], wide[5], wide[6]
-        i[sub] = np.where(wide[2] == 0, 0, wide[2])  # still at the lower edge: no interior maximum
-        size_wide = wide[3]
-        interior = (i > 0) & np.where(at_edge, i < size_wide - 1, i < size - 1)
-    else:
-        interior = (i > 0) & (i < size - 1)
-    f_peak = np.full(i.shape, np.nan)
-    gain = np.full(i.shape, np.nan)
-    rows = np.nonzero(interior)[0]
-    if rows.size:
-        f_peak[rows], gain[rows] = _refine(
-            stack, a[rows], b[rows], f0[rows], _take(stiffness, rows), _take(damping, rows), grid_max[rows]
+        best.put(sub, wide[0])  # still at the lower edge (index 0): no interior maximum
+        second.put(sub, wide[1])
+        has_second[sub] = wide[2]
+        last[sub] = wide[3] - 1
+    interior = (best.at > 0) & (best.at < last)
+    f_peak = np.full(interior.shape, np.nan)
+    gain = np.full(interior.shape, np.nan)
+    base = best.base.copy()
+    for cand, rows in ((best, np.nonzero(interior)[0]), (second, np.nonzero(interior & has_second)[0])):
+        if not rows.size:
+            continue
+        f, g = _refine(
+            stack,
+            cand.a[rows],
+            cand.b[rows],
+            cand.starts[:, rows],
+            _take(stiffness, rows),
+            _take(damping, rows),
+            cand.grid_db[rows],
         )
+        higher = ~(g <= gain[rows])  # the first candidate, or a second one whose top is higher
+        take = rows[higher]
+        f_peak[take], gain[take], base[take] = f[higher], g[higher], cand.base[take]
     # a resonance stands at least PEAK_PROMINENCE_DB above the lowest point between DC and it
     prominent = gain - base >= PEAK_PROMINENCE_DB
     return np.where(prominent, f_peak, np.nan), np.where(prominent, gain, np.nan)

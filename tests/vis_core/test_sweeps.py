@@ -55,6 +55,24 @@ def test_main_peak_matches_brute_force_dense_grid():
     assert db.max() - 1e-12 <= gain <= db.max() + 1e-6
 
 
+def test_main_peak_is_the_higher_of_two_close_peaks():
+    # non-proportional damping moves a peak off its natural frequency and narrows it below a
+    # grid step: its best sample lies 0.5 dB under its top, below the other peak's sample
+    # (a random design on which the grid alone chose the lower peak, at 3.65 Hz). Reference:
+    # the maximum of a dense grid around both peaks (spacing 1.2e-5 in ln f)
+    stack = vc.Stack([0.038, 0.0168, 0.0673, 0.0284, 0.0675], 316.2, [5.04e-3, 5.547, 0.7454, 1.011e-3, 0.0636])
+    f_dense = np.logspace(np.log10(2.0), np.log10(20.0), 200_001)
+    db = vc.transmissibility_db(stack, f_dense)
+    lower = f_dense < 6.0
+    assert db[lower].max() > db.max() - 0.5  # two peaks of nearly equal height
+    f_peak, gain = vc.main_peak(stack)
+    assert f_peak == pytest.approx(f_dense[np.argmax(db)], rel=2e-5)  # within a dense-grid step
+    assert db.max() - 1e-12 <= gain <= db.max() + 1e-6
+    k = np.array([100.0, 316.2, 1000.0])
+    ridge = vc.main_peak_frequencies(stack.with_stiffness(1.0), k)
+    assert ridge[1] == pytest.approx(vc.main_peak_frequency(stack.with_stiffness(316.2)), rel=2e-13)
+
+
 def test_main_peak_frequencies_vectorised_equals_one_at_a_time():
     stack = vc.Stack.uniform(6, 0.03, 1.0, 10.0)
     k = np.logspace(1, 5, 9)
@@ -205,10 +223,11 @@ def test_flat_maxima_stop_at_the_slope_rounding_floor(monkeypatch):
     stack = vc.Stack.uniform(6, 0.03, 1.0, 100.0)
     k = np.logspace(0, 1, 11)
     f0 = 0.025 * np.sqrt(k)  # near each maximum (≈ 0.0233·√K Hz), inside the bracket below
+    # (two start points, as the grid gives: the search takes the one nearer the root)
     calls = []
     slope = sweeps._log_slope
     monkeypatch.setattr(sweeps, "_log_slope", lambda *a: calls.append(1) or slope(*a))
-    f = sweeps._slope_root(stack, 0.5 * f0, 2.0 * f0, f0, k, None)
+    f = sweeps._slope_root(stack, 0.5 * f0, 2.0 * f0, np.stack([f0, 1.2 * f0]), k, None)
     assert len(calls) <= 12  # a Newton descent from 10 % off, then a step or two at the floor
     s, ds = slope(stack, f, k)
     assert np.all(np.abs(ds) < 1e-4)
