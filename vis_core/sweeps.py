@@ -397,7 +397,7 @@ def _peaks(
             _take(damping, rows),
             cand.grid_db[rows],
         )
-        higher = ~(g <= gain[rows])  # the first candidate, or a second one whose top is higher
+        higher = np.isnan(gain[rows]) | (g > gain[rows])  # the first candidate, or a higher second one
         take = rows[higher]
         f_peak[take], gain[take], base[take] = f[higher], g[higher], cand.base[take]
     # a resonance stands at least PEAK_PROMINENCE_DB above the lowest point between DC and it
