@@ -456,6 +456,7 @@ def build_handlers(gate: AdmissionGate) -> dict[str, type]:
         tornadoweb/tornado PR #1000, is never set for a websocket). A message's bytes count from
         its write until its future resolves (Tornado resolves it once the kernel took the last
         byte); past ``STM_VIS_WS_WRITE_BUFFER_BYTES`` the connection is dropped.
+        tests/deploy/test_tornado_canary.py fails when Tornado changes what this subclass relies on.
         """
 
         waiting = 0

@@ -403,6 +403,8 @@ class _Combination(IsolationElement):
     combined deflection (:meth:`_deflection`).
     """
 
+    elements: tuple  # declared for type checkers; the fields are the dataclass subclasses'
+    label: str
     _joiner: ClassVar[str] = ", "
 
     def __post_init__(self):

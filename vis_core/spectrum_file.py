@@ -269,7 +269,9 @@ def data_lines(text: str, notes: list, on_comment):
     """
     for lineno, raw_line in enumerate(text.splitlines(), start=1):
         if len(raw_line) > MAX_LINE_CHARS:
-            raise DataFileError(f"line too long: {len(raw_line)} characters, the limit is {MAX_LINE_CHARS}", line=lineno)
+            raise DataFileError(
+                f"line too long: {len(raw_line)} characters, the limit is {MAX_LINE_CHARS}", line=lineno
+            )
         line = raw_line.strip()
         if not line:
             continue
