@@ -27,6 +27,22 @@ def grid_spec(grid: np.ndarray) -> tuple:
     return (float(grid[0]), float(grid[-1]), int(grid.size))
 
 
+#: While a slider is dragged, the K sweeps (map, ridge, peak trend, 3D surface) use every
+#: DRAG_COARSENING-th point of their K axis: a quarter of the main-peak searches and surface rows
+#: per step of the drag; the full axis is computed when the drag ends (stm_vis_app/scheduler.py).
+DRAG_COARSENING = 4
+#: A drag grid keeps at least this many points (a trend fit needs several; 11 ~ Fig. 5's lines).
+DRAG_MIN_POINTS = 11
+
+
+def coarser(spec: tuple, factor: int = DRAG_COARSENING, min_points: int = DRAG_MIN_POINTS) -> tuple:
+    """The (lo, hi, points) spec of a log grid over the same range with about 1/``factor`` of the
+    points (the same ends; never fewer than ``min_points``, never more than the grid has)."""
+    lo, hi, points = spec
+    points = int(points)
+    return (lo, hi, min(points, max(min_points, (points - 1) // factor + 1)))
+
+
 def _frozen(a) -> np.ndarray:
     a = np.array(a, dtype=float, copy=True)
     a.setflags(write=False)

@@ -25,6 +25,14 @@ is never computed; a computation already running finishes and is drawn (it shows
 design they asked for and keeps a long drag from starving the slower views), and the next pass
 takes the newest. A session's queued jobs are dropped when it closes.
 
+Drags (:meth:`SessionScheduler.drag_step`, :meth:`SessionScheduler.drag_end`): while a slider is
+being dragged (the browser sent its ``value`` but not yet its ``value_throttled``), a view with
+``drag_inputs`` (the K sweeps: map and ridge, peak trend, 3D surface) is computed on a coarser
+grid, and refined to its full grid when the drag ends: on the release, or after
+:data:`DRAG_IDLE_S` without a step (a release the server never hears, holoviz/panel#2675). A view
+drawn coarse is not *complete*: ``complete`` counts full-resolution draws only, so the status says
+busy until the refinement is drawn.
+
 The pool (:class:`WorkerPool`): ``STM_VIS_POOL_THREADS`` threads (2) for view computations,
 shared by every session of the process; jobs wait in per-session queues and are started by
 priority (stage 0 first), then round robin over sessions, so one session's flood cannot starve
@@ -70,6 +78,10 @@ def _float_env(name: str, default: float, lo: float, hi: float) -> float:
 #: (``STM_VIS_PAINT_WAIT_S``; 0 sends every stage as soon as it is computed: ordering alone, which
 #: benchmarks/bench_latency.py --paint-wait 0 measures against the default).
 PAINT_WAIT_S = _float_env("STM_VIS_PAINT_WAIT_S", 1.0, 0.0, 10.0)
+
+
+#: A drag with no step for this long [s] counts as released (``STM_VIS_DRAG_IDLE_S``).
+DRAG_IDLE_S = _float_env("STM_VIS_DRAG_IDLE_S", 1.5, 0.05, 10.0)
 
 
 #: View-computation threads per worker process (numpy releases the GIL in the sweeps).
@@ -206,6 +218,15 @@ class ViewSlot:
     drawn_revision: int = -1
     ever_drawn: bool = False
     seconds: float = 0.0
+    #: drawn from its drag_inputs (a coarser grid): to be refined when the drag ends
+    coarse: bool = False
+    #: the newest revision drawn (or confirmed current) at full resolution
+    full_revision: int = -1
+
+    def advance(self, revision: int) -> None:
+        self.drawn_revision = revision
+        if not self.coarse:
+            self.full_revision = revision
 
 
 _MISSING = object()
@@ -254,6 +275,10 @@ class SessionScheduler:
         self._running = False
         self._closed = False
         self._ticks: set[asyncio.Future] = set()
+        #: a slider is being dragged: views with drag_inputs compute on their coarser grid
+        self.dragging = False
+        self._last_drag_step = 0.0
+        self._drag_timer = None
         #: With a server the runner starts once the page is up (start(): Panel's onload), so the
         #: first page carries only what draw_now() drew into it.
         self.started = doc is None
@@ -267,7 +292,15 @@ class SessionScheduler:
         tab = type(slot.view).tab
         return tab is None or tab == self.active_tab
 
+    def _coarse(self, slot: ViewSlot) -> bool:
+        """Is ``slot`` computed on its drag grid now (a drag is in progress and it has one)?"""
+        return self.dragging and getattr(type(slot.view), "drag_inputs", None) is not None
+
     def _inputs(self, slot: ViewSlot, snap: Snapshot):
+        full = self._full_inputs(slot, snap)
+        return type(slot.view).drag_inputs(full) if self._coarse(slot) else full
+
+    def _full_inputs(self, slot: ViewSlot, snap: Snapshot):
         cls = type(slot.view)
         if snap is not self.snapshot:
             return cls.inputs(Reads(snap, cls.reads))
@@ -281,14 +314,20 @@ class SessionScheduler:
             value = self._inputs_memo[name] = cls.inputs(Reads(snap, cls.reads))
             return value
 
+    def _current(self, slot: ViewSlot, snap: Snapshot) -> bool:
+        """Does ``slot`` show ``snap`` (at the resolution due now, or at full resolution)?"""
+        drawn = slot.drawn_inputs
+        return drawn == self._inputs(slot, snap) or (self._coarse(slot) and drawn == self._full_inputs(slot, snap))
+
     def stale(self, slot: ViewSlot, snap: Snapshot | None = None) -> bool:
         snap = snap or self.snapshot
-        return not slot.ever_drawn or self._inputs(slot, snap) != slot.drawn_inputs
+        return not slot.ever_drawn or not self._current(slot, snap)
 
     @property
     def complete(self) -> int:
-        """The newest revision that every due view has drawn (or drawn a later one of)."""
-        revs = [s.drawn_revision for s in self.slots.values() if self.due(s)]
+        """The newest revision that every due view has drawn (or drawn a later one of) at full
+        resolution (a drag's coarse draws do not count)."""
+        revs = [s.full_revision if s.coarse else s.drawn_revision for s in self.slots.values() if self.due(s)]
         return min(revs) if revs else self.revision
 
     @property
@@ -307,18 +346,64 @@ class SessionScheduler:
             if not self.due(slot) or not slot.ever_drawn:
                 continue
             cls = type(slot.view)
-            if not reads_match(cls.reads, names) or self._inputs(slot, snap) == slot.drawn_inputs:
-                slot.drawn_revision = self.revision  # nothing of it changed: it is current
+            if not reads_match(cls.reads, names) or self._current(slot, snap):
+                slot.advance(self.revision)  # nothing of it changed: it is current
         if self._changed is not None:
             self._changed.set()
         self.kick()
 
+    def _advance_current(self) -> None:
+        """Every due view whose drawn inputs equal its inputs now is current."""
+        for slot in self.slots.values():
+            if self.due(slot) and slot.ever_drawn and not self.stale(slot):
+                slot.advance(self.revision)
+
     def set_active_tab(self, tab: str | None) -> None:
         self.active_tab = tab
-        for slot in self.slots.values():  # views of the tab just opened that are current advance
-            if self.due(slot) and slot.ever_drawn and not self.stale(slot):
-                slot.drawn_revision = self.revision
+        self._advance_current()  # views of the tab just opened that are current advance
         self.kick()
+
+    # -- drags ---------------------------------------------------------------------------------------
+    def drag_step(self) -> None:
+        """A slider moved without being released (its ``value`` without ``value_throttled``): until
+        :meth:`drag_end` (or :data:`DRAG_IDLE_S` without a step), views with ``drag_inputs``
+        compute on their coarser grid. Call it before the step is submitted."""
+        if self._closed:
+            return
+        self._last_drag_step = time.monotonic()
+        self.dragging = True  # what is drawn stays current: only a new design is computed coarse
+        self._arm_drag_timer(DRAG_IDLE_S)
+
+    def drag_end(self) -> None:
+        """The slider was released: views drawn coarse are refined (their full inputs differ)."""
+        if self._drag_timer is not None:
+            self._drag_timer.cancel()
+            self._drag_timer = None
+        if not self.dragging or self._closed:
+            return
+        self.dragging = False
+        self._advance_current()
+        self.kick()
+
+    def _arm_drag_timer(self, delay: float) -> None:
+        if self._drag_timer is not None or self.doc is None:
+            return
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:  # no loop (a test without a server): drag_end() ends the drag
+            return
+        self._drag_timer = loop.call_later(delay, self._drag_idle)
+
+    def _drag_idle(self) -> None:
+        """Timer: end the drag if no step came for DRAG_IDLE_S, else look again when it would be."""
+        self._drag_timer = None
+        if not self.dragging or self._closed:
+            return
+        left = self._last_drag_step + DRAG_IDLE_S - time.monotonic()
+        if left > 0.005:
+            self._arm_drag_timer(left)
+        else:
+            self.call_soon(self.drag_end)  # in a locked tick, like a release
 
     def kick(self) -> None:
         """Make sure the runner will bring every due view up to date."""
@@ -466,8 +551,10 @@ class SessionScheduler:
                     self.on_error(slot.view, exc)
                 slot.drawn_inputs = inp
                 slot.ever_drawn = True
-                current = newest is snap or (self.due(slot) and self._inputs(slot, newest) == inp)
-                slot.drawn_revision = newest.revision if current else snap.revision
+                slot.coarse = (getattr(type(slot.view), "drag_inputs", None) is not None
+                               and inp != self._full_inputs(slot, snap))
+                current = newest is snap or (self.due(slot) and self._current(slot, newest))
+                slot.advance(newest.revision if current else snap.revision)
             self.seq_sent += 1
             self.messages += 1
             if self.doc is not None and self._later_stage_due(stage):
@@ -542,6 +629,9 @@ class SessionScheduler:
     def close(self) -> None:
         """The session ended: drop its queued work and end every wait (nothing keeps it alive)."""
         self._closed = True
+        if self._drag_timer is not None:
+            self._drag_timer.cancel()
+            self._drag_timer = None
         if self.pool is not None:
             self.pool.cancel_owner(self)
         for done in list(self._ticks):
@@ -555,6 +645,40 @@ class SessionScheduler:
             except Exception:  # noqa: BLE001
                 log.debug("closing %s failed", slot.view.name, exc_info=True)
         self.doc = None
+
+
+def watch_drags(scheduler: SessionScheduler, bindings) -> list:
+    """Tell ``scheduler`` about drags of the bound sliders: a ``value`` from the browser that is
+    not its ``value_throttled`` is a step of a drag (:meth:`SessionScheduler.drag_step`), a
+    ``value_throttled`` the release (:meth:`SessionScheduler.drag_end`). A key press sends both
+    (the release at once), so it is never computed coarse; values the server mirrors into a
+    widget (``binding.syncing``) are no drag. Returns the watchers for :func:`unwatch_drags`."""
+    watchers = []
+    for binding in bindings:
+        widget = binding.widget
+        if binding.prop != "value" or "value_throttled" not in widget.param:
+            continue
+
+        def on_value(event, binding=binding):
+            if not binding.syncing and event.new != binding.widget.value_throttled:
+                scheduler.drag_step()
+
+        def on_release(event, binding=binding):
+            if not binding.syncing:
+                scheduler.drag_end()
+
+        watchers.append((widget, widget.param.watch(on_value, "value")))
+        watchers.append((widget, widget.param.watch(on_release, "value_throttled")))
+    return watchers
+
+
+def unwatch_drags(watchers: list) -> None:
+    for widget, watcher in watchers:
+        try:
+            widget.param.unwatch(watcher)
+        except Exception:  # noqa: BLE001
+            pass
+    watchers.clear()
 
 
 class _nullcontext:

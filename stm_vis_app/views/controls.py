@@ -20,7 +20,7 @@ import panel as pn
 from bokeh.models import CustomJSTickFormatter
 
 import vis_core as vc
-from stm_vis_app import a11y
+from stm_vis_app import a11y, scheduler
 from stm_vis_app import help as helptext
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, refused_field
 from stm_vis_app.coerce import entry_text
@@ -263,6 +263,8 @@ class ControlsView(View):
                                               css_classes=[f"help-{key}"])
                            for key in ("n", "mass", "stiffness", "damping", "loss_factor", "freq", "target")}
         self.bindings = self._bind()
+        sched = getattr(session, "scheduler", None)  # drags computed coarse, refined on release
+        self._drags = scheduler.watch_drags(sched, self.bindings) if sched is not None else []
         self._drawn_table = None
 
     # -- wiring -----------------------------------------------------------------------------------
@@ -417,6 +419,7 @@ class ControlsView(View):
 
     def close(self) -> None:
         close_all(self.bindings)
+        scheduler.unwatch_drags(self._drags)
 
 
 def heading(text: str):

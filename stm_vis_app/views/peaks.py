@@ -48,6 +48,11 @@ def trend_inputs(s) -> TrendInputs:
     return TrendInputs(stack, log_grid(*s.view.k_range, TREND_NK), tuple(s.view.trend_dampings[:MAX_DAMPINGS]))
 
 
+def drag_trend_inputs(inp: TrendInputs) -> TrendInputs:
+    """The trend while a slider is dragged: a quarter of its K points (results.coarser)."""
+    return TrendInputs(inp.stack, results.coarser(inp.k), inp.dampings)
+
+
 def trend_of(inp: TrendInputs):
     """vis_core.PeakTrend of the design over the trend's K axis and C values."""
     return results.trend(inp.stack, inp.k, inp.dampings)
@@ -101,6 +106,7 @@ class PeaksView(View):
     order = 40
     reads = ("design.stack", "view.k_range", "view.trend_dampings")
     inputs = staticmethod(trend_inputs)
+    drag_inputs = staticmethod(drag_trend_inputs)
     compute = staticmethod(trend_of)
 
     def __init__(self, session):

@@ -50,6 +50,9 @@ class View:
     order: ClassVar[int] = 50
     #: None: the inputs are drawn directly (no pool job).
     compute: ClassVar[Callable[[Any], Any] | None] = None
+    #: drag_inputs(inputs) -> cheaper inputs (a coarser grid) computed while a slider is dragged
+    #: and refined when it is released (stm_vis_app/scheduler.py); None: always the full inputs.
+    drag_inputs: ClassVar[Callable[[Any], Any] | None] = None
 
     def __init__(self, session):
         self.session = session

@@ -28,7 +28,7 @@ from panel.models.plotly import PlotlyPlot
 from stm_vis_app import results
 from stm_vis_app.encoding import encode
 from stm_vis_app.views.registry import View, register_view
-from stm_vis_app.views.surface_map import color_limits, surface_inputs
+from stm_vis_app.views.surface_map import color_limits, drag_surface_inputs, surface_inputs
 
 #: The plotly.js that Panel serves (a path relative to the page).
 PLOTLY_JS = PlotlyPlot.__javascript__[0]
@@ -179,6 +179,7 @@ class SurfaceView(View):
     order = 10
     reads = ("design.stack", "view.k_range", "view.freq_range")
     inputs = staticmethod(surface_inputs)
+    drag_inputs = staticmethod(drag_surface_inputs)  # the map's coarse rows (one computation for both)
 
     @staticmethod
     def compute(si):

@@ -43,6 +43,11 @@ def surface_inputs(s) -> SurfaceInputs:
                          log_grid(*s.view.freq_range, SURFACE_NF))
 
 
+def drag_surface_inputs(si: SurfaceInputs) -> SurfaceInputs:
+    """The surface while a slider is dragged: a quarter of the K rows (results.coarser)."""
+    return SurfaceInputs(si.stack, results.coarser(si.k), si.f)
+
+
 def color_limits(db: np.ndarray) -> tuple[float, float]:
     finite = db[np.isfinite(db)]
     zmax = float(finite.max()) if finite.size else 0.0
@@ -74,6 +79,10 @@ class MapView(View):
     @staticmethod
     def inputs(s):
         return MapInputs(surface_inputs(s), s.view.k_selected)
+
+    @staticmethod
+    def drag_inputs(inp: MapInputs) -> MapInputs:  # fewer K rows and ridge searches while dragging
+        return MapInputs(drag_surface_inputs(inp.surface), inp.k_selected)
 
     @staticmethod
     def compute(inp: MapInputs):

@@ -324,3 +324,118 @@ def test_every_registered_view_reads_only_what_it_declares():
     snap = SessionState().snapshot()
     for cls in registry.views():
         hash(cls.inputs(Reads(snap, cls.reads)))  # raises UndeclaredRead if not; inputs are hashable
+
+
+# -- drags: coarse while a slider is dragged, refined when it is released --------------------------
+
+def drag_view(name, stage, log=None, calls=None):
+    """A stand-in for the K sweeps: its drag inputs are a coarser version of its inputs."""
+    view = make_view(name, stage, log=log)
+    cls = type(view)
+    cls.drag_inputs = staticmethod(lambda n: ("coarse", n))
+    if calls is not None:
+        cls.compute = staticmethod(lambda inp: calls.append(inp) or inp)
+    return view
+
+
+def test_a_drag_computes_coarse_and_is_refined_on_release():
+    async def scenario():
+        log, calls = [], []
+        state, s = served(make_view("bode", 0, log=log), drag_view("ridge", 1, log=log, calls=calls))
+        s.start()
+        await settle(s)
+        calls.clear()
+        for n in (7, 8, 9):  # three steps of a drag, each waited for
+            s.drag_step()
+            state.design.submit(n=n)
+            await settle_until(lambda: s.slots["ridge"].drawn_inputs == ("coarse", n) and not s._running, "no coarse draw")
+        busy_while_dragging = s.busy
+        complete_while_dragging = s.complete
+        s.drag_end()
+        await settle(s)
+        return calls, log, s, busy_while_dragging, complete_while_dragging
+
+    calls, log, s, busy, complete = run(scenario())
+    # each step of the drag computed the coarse inputs; the release computed the full grid once
+    assert calls == [("coarse", 7), ("coarse", 8), ("coarse", 9), 9], calls
+    assert ("bode", 9) in log  # the Bode view is never coarse: it has no drag inputs
+    # a coarse draw is not complete: the status said busy until the refinement was drawn
+    assert busy and complete == 0
+    assert not s.busy and s.complete == s.revision == 3 and not s.slots["ridge"].coarse
+
+
+def test_a_drag_step_without_a_new_design_recomputes_nothing():
+    async def scenario():
+        calls = []
+        state, s = served(drag_view("ridge", 1, calls=calls))
+        s.start()
+        await settle(s)
+        s.drag_step()  # a step that changes nothing (or is refused): what is drawn stays current
+        state.view.submit(target_db=-90)  # not read by the view
+        await settle(s)
+        s.drag_end()
+        await settle(s)
+        return calls, s
+
+    calls, s = run(scenario())
+    assert calls == [6] and s.complete == s.revision == 1
+
+
+def test_a_drag_whose_release_is_never_heard_is_refined_after_the_idle_time(monkeypatch):
+    # holoviz/panel#2675: after the server set a slider's value, a release at the old value sends
+    # no value_throttled; the drag then ends DRAG_IDLE_S after its last step.
+    monkeypatch.setattr(sch, "DRAG_IDLE_S", 0.1)
+
+    async def scenario():
+        calls = []
+        state, s = served(drag_view("ridge", 1, calls=calls))
+        s.start()
+        await settle(s)
+        t0 = time.monotonic()
+        s.drag_step()
+        state.design.submit(n=8)
+        await settle(s)  # no drag_end(): the timer ends the drag
+        return calls, s, time.monotonic() - t0
+
+    calls, s, seconds = run(scenario())
+    assert calls == [6, ("coarse", 8), 8] and not s.dragging
+    assert seconds >= 0.1 and s.complete == s.revision  # refined only once the idle time passed
+
+
+def test_watch_drags_tells_a_drag_from_a_release_and_from_the_server_mirroring_a_value():
+    import param
+    import panel as pn
+
+    from stm_vis_app.bindings import Binding
+
+    class Recorder:
+        def __init__(self):
+            self.events = []
+
+        def drag_step(self):
+            self.events.append("step")
+
+        def drag_end(self):
+            self.events.append("end")
+
+    store = {"x": 1.0}
+    slider = pn.widgets.FloatSlider(start=0, end=10, value=1.0)
+    binding = Binding(slider, lambda v: store.update(x=v) or True, lambda: store["x"])
+    rec = Recorder()
+    watchers = sch.watch_drags(rec, [binding])
+    slider.value = 2.0  # what the browser sends for a step of a drag: value, not value_throttled
+    slider.value = 3.0
+    with param.edit_constant(slider):  # the release: value_throttled
+        slider.value_throttled = 3.0
+    assert rec.events == ["step", "step", "end"] and store["x"] == 3.0
+    rec.events.clear()
+    with param.edit_constant(slider):  # a key press: both in one message, so no drag at all
+        slider.param.update(value=4.0, value_throttled=4.0)
+    assert rec.events == ["end"]
+    rec.events.clear()
+    store["x"] = 7.0
+    binding.sync()  # the server mirrors the state into the widget: no drag
+    assert slider.value == 7.0 and rec.events == []
+    sch.unwatch_drags(watchers)
+    slider.value = 8.0
+    assert rec.events == []

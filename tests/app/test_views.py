@@ -314,3 +314,29 @@ def test_a_new_design_sends_only_the_changed_columns(page):
     page.state.design.submit(mass=0.05)
     top_events = [e for e in events if type(e).__name__ == "ColumnDataChangedEvent" and e.model.name == "bode-src-0"]
     assert [sorted(e.cols) for e in top_events] == [["db", "phase"]]  # not the unchanged frequencies
+
+
+def test_a_drag_draws_the_k_sweeps_coarse_and_the_release_refines_them(page):
+    # While a slider is dragged the map, its ridge, the peak trend and the 3D surface use a quarter
+    # of their K points (results.coarser); the release draws the full grids again.
+    sched = page.scheduler
+    sched.drag_step()
+    page.state.design.submit(mass=0.05)
+    s = page.state.design.stack
+    k_coarse = np.logspace(0, 5, 38)  # (150 - 1) // 4 + 1 points over the same K axis
+    peaks = vc.main_peak_frequencies(s, k_coarse)
+    src = page.views["map"].ridge_src.data
+    np.testing.assert_allclose(src["k"], k_coarse[np.isfinite(peaks)], rtol=1e-12)  # same ends: float rounding
+    np.testing.assert_allclose(src["f"], peaks[np.isfinite(peaks)], rtol=1e-12)
+    assert page.views["surface"].plot.z.shape == (300, 38)
+    assert page.views["map"].image_src.data["image"][0].shape == (38, 300)
+    assert page.views["peaks"].drawn.stiffness.size == 11  # 41 points: (41 - 1) // 4 + 1
+    np.testing.assert_allclose(top(page)["db"], vc.transmissibility_db(s, exact_grid(page)), rtol=F32_RTOL,
+                               atol=DB_ATOL)  # the Bode view is never coarse
+    assert sched.busy  # coarse is not complete
+    sched.drag_end()
+    assert not sched.busy
+    assert page.views["surface"].plot.z.shape == (300, 150)
+    assert page.views["peaks"].drawn.stiffness.size == 41
+    full = vc.main_peak_frequencies(s, np.logspace(0, 5, 150))
+    np.testing.assert_allclose(page.views["map"].ridge_src.data["f"], full[np.isfinite(full)], rtol=1e-12)

@@ -168,3 +168,39 @@ def test_compare_n_values_overlays_other_stacks(dashboard):
         ref.assert_curve_matches(f, dashboard.source(f"bode-src-{i}")["db"],
                                  ref.stage_db(ref.uniform(n, 0.03, 81200.0, 3.5), f), what=f"n = {n}")
     assert len(dashboard.source("bode-src-3")["f"]) == 0
+
+
+def test_a_mouse_drag_draws_the_k_sweeps_coarse_and_the_release_refines_them(dashboard):
+    # While the handle is held the map's ridge (and the surface, the peak trend) use a quarter of
+    # their K points (150 -> 38); the release (value_throttled) brings the full grid back.
+    page = dashboard.page
+    full = len(dashboard.source("map-ridge-src")["k"])
+    assert full > 38, full  # the viton case has a main peak at most of the 150 K values
+    box = bh.slider_handle(page, "ctl-mass").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    seen_coarse = None
+    try:
+        for i in range(120):  # keep dragging (a step every 250 ms) until a coarse draw arrives
+            page.mouse.move(x + (6 if i % 2 == 0 else -6) + 0.5 * i, y, steps=2)
+            page.wait_for_timeout(250)
+            st = dashboard.status()
+            ridge = len(dashboard.source("map-ridge-src")["k"])
+            if ridge <= 38 and st["map"] > 0:
+                seen_coarse = (ridge, st["busy"])
+                break
+    finally:
+        page.mouse.up()
+    assert seen_coarse is not None, "no coarse map was drawn during the drag"
+    assert seen_coarse[1] == "true", "a coarse draw must not count as every view drawn"
+    for _ in range(600):  # the release's refinement: every view drawn in full (at most 30 s)
+        if dashboard.status()["busy"] == "false":
+            break
+        page.wait_for_timeout(50)
+    assert dashboard.status()["busy"] == "false", dashboard.status()
+    assert len(dashboard.source("map-ridge-src")["k"]) > 38  # refined on release
+    fig = dashboard.plotly()
+    assert len(fig["data"][0]["x"]) == 150  # the surface at its full K grid again
+    d = shown_design(dashboard)
+    assert_top_curve_is(dashboard, d, what="after a mouse drag of M")
