@@ -11,7 +11,11 @@ together (what a browser sends when a drag ends), by default the mass slider (M 
 view: Bode, surface, ridge, peak trend), alternating between two values, or with --fresh a new
 value each time (so the server's result caches cannot answer). It measures the *update
 latency*: from sending that PATCH-DOC to receiving the server's first PATCH-DOC carrying
-recomputed data (new ColumnDataSource columns or a Plotly pane's ``data``). Changes follow
+recomputed data (new ColumnDataSource columns or a Plotly pane's ``data``). With --drag N a
+session drags instead: N-1 changes of ``value`` alone (steps of a drag, which the dashboard
+computes on coarser grids while the drag lasts) and then a release with ``value_throttled``;
+"every view redrawn" is then measured for the releases (a drag step is drawn in full only after
+its release). Changes follow
 the session's R-per-second clock as a user's drag does: the next change waits for the last
 one's first result (so that each change is its own revision), not for its slower views, which
 the server computes for the newest design only. A first result slower than 1/R delays the next
@@ -69,6 +73,9 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
                    help="CSS class of the slider to move [ctl-mass: M moves every view]; '' = the first slider")
     p.add_argument("--fresh", action="store_true",
                    help="every change a new value (a design nobody computed yet) instead of two alternating ones")
+    p.add_argument("--drag", type=int, default=0, metavar="N",
+                   help="drags of N changes: N-1 of value alone (drag steps, computed coarse), then a release "
+                        "(value_throttled); every view redrawn is then measured for the releases [0: every change a release]")
     p.add_argument("--num-procs", type=int, default=None,
                    help="worker processes of the started server [deploy/serve.sh's default, STM_VIS_NUM_PROCS]")
     p.add_argument("--num-threads", type=int, help="--num-threads of the started server")
@@ -103,7 +110,8 @@ def print_goals(result, summary: dict, args) -> None:
         rows.append(("no view busy p50 / p95 [s] (stricter)", f"{summary['idle_p50_s']} / {summary['idle_p95_s']}", "-", True))
     load = summary["load_avg"]
     print(f"\nLoad: {args.sessions} sessions x {args.rate:g} changes/s x {args.duration:g} s"
-          f"{' (every change a new design)' if args.fresh else ''}, load average {load[0]} {load[1]} {load[2]}")
+          f"{' (every change a new design)' if args.fresh else ''}"
+          f"{f', drags of {args.drag} (every view redrawn: the releases)' if args.drag >= 2 else ''}, load average {load[0]} {load[1]} {load[2]}")
     for name, figure, goal, ok in rows:
         print(f"  {name:<40} {figure:<34} {goal:<12} {'' if goal == '-' else ('met' if ok else 'MISSED')}")
 
@@ -130,16 +138,17 @@ def main(argv: list[str] | None = None) -> int:
             server = stack.enter_context(serve(args.app, env=env))
             log(f"serving {args.app} on {server.page_url} (pid {server.pid})")
             url, pids = server.page_url, [server.pid]
-            settle = args.settle if args.settle is not None else 4.0
+            settle = args.settle if args.settle is not None else 10.0
         result = asyncio.run(run_load(url, sessions=args.sessions, rate=args.rate,
                                       duration=args.duration, selector=selector, pids=pids,
                                       settle=settle, log=log, rounds=args.rounds,
-                                      update_timeout=args.update_timeout, fresh=args.fresh))
+                                      update_timeout=args.update_timeout, fresh=args.fresh, drag=args.drag))
     summary = result.summary()
     failed = check_goals(result, args.max_p95, args.max_rss_growth, max_complete_p95=args.max_complete_p95)
     summary["goals_failed"] = failed
     summary["load_avg"] = [round(x, 2) for x in os.getloadavg()]
     summary["fresh"] = args.fresh
+    summary["drag"] = args.drag
     text = json.dumps(summary, indent=2)
     print(text)
     print_goals(result, summary, args)

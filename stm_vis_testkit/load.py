@@ -3,7 +3,10 @@
 Each session is a :class:`stm_vis_testkit.bokeh_client.Session`. A change sets a slider's
 ``value`` and ``value_throttled`` together (what a browser sends when a drag ends), alternating
 between two values or, with ``fresh``, a new value each time (so that the server's result caches
-cannot answer). Changes follow the session's clock as a drag does: the next change waits for the
+cannot answer). With ``drag`` = N ≥ 2 a session drags instead: N − 1 changes of ``value`` alone
+(the steps of a drag, which the dashboard computes on its coarser drag grids) and then one with
+``value_throttled`` (the release); the complete latency is then measured for the releases only
+(a step of a drag is drawn in full only after its release). Changes follow the session's clock as a drag does: the next change waits for the
 last one's first result, not for its slower views, which the server computes for the newest design
 only. :class:`LoadResult` holds the first-result latencies, the complete latencies read from the
 dashboard's status log, the achieved rate, errors and the server's memory before, during and after
@@ -146,7 +149,8 @@ def fresh_value(model: dict, tick: int, offset: float) -> float:
 
 
 async def _drive(session: Session, selector: dict, rate: float, duration: float,
-                 result: LoadResult, timeout: float, fresh: bool = False, offset: float = 0.0) -> None:
+                 result: LoadResult, timeout: float, fresh: bool = False, offset: float = 0.0,
+                 drag: int = 0) -> None:
     """Change the slider every 1/rate s, as a user dragging it does: the next change does not
     wait for the slower views (surface, peak trend) of the last one, which the server then
     computes for the newest design only. It does wait for the last change's first result
@@ -164,10 +168,11 @@ async def _drive(session: Session, selector: dict, rate: float, duration: float,
     sent: list[tuple[float, int | None]] = []  # (time sent, revision of its first result)
     while time.perf_counter() - start < duration:
         value = fresh_value(slider, tick, offset) if fresh else values[tick % 2]
+        release = drag < 2 or (tick + 1) % drag == 0 or time.perf_counter() - start + interval >= duration
         t_sent = time.perf_counter()
         try:
-            latency = await session.change(slider["id"], {"value": value, "value_throttled": value},
-                                           timeout=timeout, complete=False)
+            change = {"value": value, "value_throttled": value} if release else {"value": value}
+            latency = await session.change(slider["id"], change, timeout=timeout, complete=False)
         except (LoadError, asyncio.TimeoutError, OSError) as error:
             result.errors.append(f"update: {error!r}")
             if session.closed.is_set():
@@ -175,7 +180,8 @@ async def _drive(session: Session, selector: dict, rate: float, duration: float,
                 return
         else:
             result.latencies_s.append(latency)
-            sent.append((t_sent, session.status[0] if session.status else None))
+            if release:
+                sent.append((t_sent, session.status[0] if session.status else None))
             result.updates += 1
         tick += 1
         delay = start + tick * interval - time.perf_counter()
@@ -201,7 +207,7 @@ async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, dura
                    selector: dict | None = None, pids: list[int] = (), settle: float = 5.0,
                    warmup: bool = True, update_timeout: float = 10.0, open_concurrency: int = 2,
                    log: Callable[[str], None] = lambda s: None, rounds: int = 1,
-                   fresh: bool = False, **session_kwargs: Any) -> LoadResult:
+                   fresh: bool = False, drag: int = 0, **session_kwargs: Any) -> LoadResult:
     """Run the load and measure it (see the module docstring). With ``rounds`` > 1 the same
     load is repeated; latencies and errors accumulate, RSS is noted after each round."""
     selector = selector or {"name": "Slider"}
@@ -235,7 +241,8 @@ async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, dura
         opened = [s for s in await asyncio.gather(*(guarded() for _ in range(sessions))) if s]
         log(f"{len(opened)} open; driving {rate}/s for {duration} s")
         await asyncio.gather(*(_drive(s, selector, rate, duration, result, update_timeout,
-                                      fresh=fresh, offset=(i + round_ * len(opened)) / (len(opened) * rounds))
+                                      fresh=fresh, offset=(i + round_ * len(opened)) / (len(opened) * rounds),
+                                      drag=drag)
                                for i, s in enumerate(opened)))
         if round_ == 0:
             result.rss_loaded = measure()
@@ -250,18 +257,26 @@ async def run_load(page_url: str, *, sessions: int = 20, rate: float = 2.0, dura
     return result
 
 
-async def _settle(seconds: float, measure: Callable[[], int | None]) -> None:
-    """Wait ``seconds``, then until RSS stops changing by more than 1 % (at most 3 s more)."""
+async def _settle(seconds: float, measure: Callable[[], int | None], steady_s: float = 5.0,
+                  max_s: float = 60.0) -> None:
+    """Wait ``seconds``, then until RSS has stayed within 1 % for ``steady_s`` (at most ``max_s``
+    more). The server discards closed sessions on its unused-session check and then spends
+    seconds destroying their documents with its event loop busy, so RSS can sit still at the
+    loaded level before it falls: one quiet half second (the earlier rule) read a server that
+    had not freed anything yet (20 sessions: +95 % "after close" where 5 s later it was +9 %)."""
     await asyncio.sleep(seconds)
     last = measure()
     if last is None:
         return
-    for _ in range(6):
+    steady_since = time.monotonic()
+    deadline = steady_since + max_s
+    while time.monotonic() < deadline:
         await asyncio.sleep(0.5)
         now = measure()
-        if abs(now - last) <= 0.01 * last:
+        if abs(now - last) > 0.01 * last:
+            last, steady_since = now, time.monotonic()
+        elif time.monotonic() - steady_since >= steady_s:
             return
-        last = now
 
 
 # --------------------------------------------------------------------------- command line
