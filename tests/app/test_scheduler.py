@@ -348,7 +348,8 @@ def test_a_drag_computes_coarse_and_is_refined_on_release():
         for n in (7, 8, 9):  # three steps of a drag, each waited for
             s.drag_step()
             state.design.submit(n=n)
-            await settle_until(lambda: s.slots["ridge"].drawn_inputs == ("coarse", n) and not s._running, "no coarse draw")
+            await settle_until(lambda n=n: s.slots["ridge"].drawn_inputs == ("coarse", n) and not s._running,
+                               "no coarse draw")
         busy_while_dragging = s.busy
         complete_while_dragging = s.complete
         s.drag_end()
@@ -403,8 +404,8 @@ def test_a_drag_whose_release_is_never_heard_is_refined_after_the_idle_time(monk
 
 
 def test_watch_drags_tells_a_drag_from_a_release_and_from_the_server_mirroring_a_value():
-    import param
     import panel as pn
+    import param
 
     from stm_vis_app.bindings import Binding
 
