@@ -396,7 +396,7 @@ class InstrumentView(View):
         common = dict(x_axis_type="log", y_axis_type="log", tools=tools, sizing_mode="stretch_width", toolbar_location="right",
                       min_border_left=70)
         self.x_range = Range1d(0.5, 2e4, name="instrument-x-range")
-        self.cum = figure(name="instrument-cumulative-fig", height=260, x_range=self.x_range, y_range=Range1d(1e-3, 1e2),
+        self.cum = figure(name="instrument-cumulative-fig", height=300, x_range=self.x_range, y_range=Range1d(1e-3, 1e2),
                           y_axis_label="rms up to f [pm]", **common)
         self.cum.title.text = "Cumulative rms: gap with the feedback off, on, and the false topography"
         self.cum_src = ColumnDataSource(dict(f=[], off=[], on=[], topo=[]), name="instrument-cum-src")
@@ -408,7 +408,7 @@ class InstrumentView(View):
             ("f", "@f{0,0.[00]} Hz"), ("off", "@off{0.000} pm"), ("on", "@on{0.000} pm"), ("topography", "@topo{0.000} pm")]))
         self.target_span = Span(location=1.0, dimension="width", line_color=TARGET_COLOR, line_dash="dashed", line_width=1.8)
         self.cum.add_layout(self.target_span)
-        self.spec = figure(name="instrument-spectra-fig", height=260, x_range=self.x_range, y_range=Range1d(1e-22, 1e-4),
+        self.spec = figure(name="instrument-spectra-fig", height=300, x_range=self.x_range, y_range=Range1d(1e-22, 1e-4),
                            x_axis_label="frequency [Hz]", y_axis_label="displacement ASD [m/√Hz]", **common)
         self.spec.title.text = "Spectra: floor, chain top, tip–sample motion d, gap S·d and image T·d"
         self.spec_src = ColumnDataSource(dict(f=[], floor=[], top=[], off=[], on=[], topo=[]), name="instrument-spectra-src")
@@ -427,9 +427,12 @@ class InstrumentView(View):
                         y_offset=4, text_align="right", name="validity-label")
             fig.add_layout(lab)
             self.shade_labels.append(lab)
-            fig.legend.location = "top_left" if fig is self.cum else "bottom_left"
-            fig.legend.label_text_font_size = "8.5pt"
-            fig.legend.background_fill_alpha = 0.85
+            # the legend below the plot, in rows of three: inside, it covered the curves
+            legend = fig.legend[0]
+            fig.center.remove(legend)
+            legend.update(location="center", ncols=3, label_text_font_size="8.5pt", border_line_alpha=0, margin=2,
+                          padding=4, spacing=2)
+            fig.add_layout(legend, "below")
             fig.toolbar.logo = None
         self.bode = figure(name="instrument-loop-fig", height=240, x_axis_type="log", x_range=Range1d(LOOP_F[0], LOOP_F[-1]),
                            y_range=Range1d(-80, 60), tools=tools, sizing_mode="stretch_width", toolbar_location="right",
