@@ -23,17 +23,16 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import html
-import json
 import math
 import os
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
 from stm_vis_app.coerce import MAX_TEXT_CHARS
+from stm_vis_testkit import liveness
 from stm_vis_testkit.bokeh_client import Session, slider_values
 from stm_vis_testkit.env import require_dashboard
 from stm_vis_testkit.flood import percentile
@@ -63,43 +62,6 @@ def worker(tmp_path_factory):
         yield server
     finally:
         server.stop()
-
-
-#: The monitor, a process of its own: the attacker's client (JSON-encoding and masking 5 MB)
-#: would otherwise delay the probes in this process, and that is not the server's doing.
-MONITOR = """
-import json, math, sys, time, urllib.request
-url, seconds, period = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-from concurrent.futures import ThreadPoolExecutor
-def one(sent):
-    try:
-        urllib.request.urlopen(url, timeout=5).read()
-        return [sent, time.time() - sent]
-    except Exception:
-        return [sent, math.inf]
-with ThreadPoolExecutor(int(5 / period) + 4) as pool:
-    futures, end = [], time.time() + seconds
-    print("ready", flush=True)
-    while time.time() < end:
-        futures.append(pool.submit(one, time.time()))
-        time.sleep(period)
-    print(json.dumps([f.result() for f in futures]))
-"""
-
-
-async def liveness_monitor(base_url: str, seconds: float, period: float = 0.05):
-    """Start GETting /liveness every ``period`` s for ``seconds`` (open loop: a frozen worker
-    is late for every probe of the freeze) in a child process; returns its process, whose
-    output :func:`monitor_samples` reads: (time sent, latency [s], inf when unanswered in 5 s)."""
-    proc = await asyncio.create_subprocess_exec(sys.executable, "-c", MONITOR, f"{base_url}/liveness",
-                                                str(seconds), str(period), stdout=asyncio.subprocess.PIPE)
-    assert (await proc.stdout.readline()).strip() == b"ready"
-    return proc
-
-
-async def monitor_samples(proc) -> list[tuple[float, float]]:
-    out, _ = await proc.communicate()
-    return [(t, lat) for t, lat in json.loads(out)]
 
 
 def children(pid: int) -> list[int]:
@@ -140,7 +102,7 @@ def test_a_5mb_string_in_a_text_input_is_refused_without_freezing_the_worker(wor
         await asyncio.sleep(2)  # the page's later stages, drawn after it opened
         revision = attacker.status_values.get("revision")
         errors = attacker.status_values.get("errors", 0)
-        monitor = await liveness_monitor(worker.base_url, 5.0)
+        monitor = await liveness.start(f"{worker.base_url}/liveness", 5.0)
         await asyncio.sleep(2.0)  # the baseline: 2 s of probes before the attack
         since, received = len(attacker.patches), attacker.bytes_received
         attack_at = time.time()
@@ -148,7 +110,7 @@ def test_a_5mb_string_in_a_text_input_is_refused_without_freezing_the_worker(wor
         await attacker.request("PATCH-DOC", {"events": [{"kind": "ModelChanged", "model": {"id": box["id"]},
                                                          "attr": "value", "new": "<" * HUGE_CHARS}]}, 60)
         handled_s = time.perf_counter() - t0
-        samples = await monitor_samples(monitor)
+        samples = await liveness.samples(monitor)
         baseline = [lat for t, lat in samples if t < attack_at]
         probes = [lat for t, lat in samples if t >= attack_at]
         await asyncio.sleep(1)  # the refusal's patch (the message, the box marked refused)
@@ -296,13 +258,13 @@ def test_a_search_is_cancelled_when_its_tab_closes(worker):
         button = victim.find("Button", css_class="btn-run-search")
         await victim.click(button["id"], timeout=30, until=busy_refusal)
         # While both run: the worker's liveness, and another user's slider updates.
-        monitor = await liveness_monitor(worker.base_url, 8.0)
+        monitor = await liveness.start(f"{worker.base_url}/liveness", 8.0)
         stop, updates = asyncio.Event(), []
         probe = asyncio.get_running_loop().create_task(slider_probe(other, 0.25, stop, updates))
         await asyncio.sleep(8.0)
         stop.set()
         await asyncio.wait_for(probe, 60)
-        probes = [lat for _, lat in await monitor_samples(monitor)]
+        probes = [lat for _, lat in await liveness.samples(monitor)]
         still_running = len(search_processes(worker.pid))
         # The tabs close.
         closed_at = time.monotonic()

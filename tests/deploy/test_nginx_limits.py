@@ -35,6 +35,7 @@ from test_slow_clients import (
     in_child,
     page_head,
     plotly_path,
+    slowloris_summary,
 )
 from tornado.httpclient import HTTPClientError
 
@@ -95,9 +96,7 @@ def test_slowloris_through_nginx_is_cut_at_client_header_timeout(lab, upgrade):
 
     watch, attack, rss_before, rss_after = run(scenario())
     lifetimes = attack["lifetimes"]
-    summary = {**watch.summary(), "connections": len(lifetimes), "cut": len(finite(lifetimes)),
-               "lifetime_min_s": round(min(lifetimes), 2), "lifetime_max_s": round(max(lifetimes), 2),
-               "bytes_back": attack["received"], "workers_rss_growth_mib": round((rss_after - rss_before) / 2**20, 1)}
+    summary = slowloris_summary(watch, attack, rss_after - rss_before)  # every worker's RSS summed
     print("slowloris nginx", summary)
     watch.check_goals(summary)
     # nginx ends every head at client_header_timeout (10 s; the attacker notices within its 1 s

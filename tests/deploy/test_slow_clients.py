@@ -32,13 +32,13 @@ import multiprocessing
 import os
 import socket
 import ssl
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pytest
 
+from stm_vis_testkit import liveness
 from stm_vis_testkit.bokeh_client import Session
 from stm_vis_testkit.flood import percentile
 from stm_vis_testkit.server import LoadError, rss_bytes, serve
@@ -53,35 +53,6 @@ def run(coro, timeout: float = 180):
     return asyncio.run(asyncio.wait_for(coro, timeout))
 
 
-#: The monitor, a process of its own (the attack's own client work must not delay the probes):
-#: GET /liveness every PERIOD s from SOURCE for SECONDS, over TLS when the URL is https.
-MONITOR = """
-import http.client, json, math, ssl, sys, time, urllib.parse
-from concurrent.futures import ThreadPoolExecutor
-url, seconds, period, source, cafile = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), sys.argv[4], sys.argv[5]
-u = urllib.parse.urlsplit(url)
-def one(sent):
-    try:
-        if u.scheme == "https":
-            c = http.client.HTTPSConnection(u.hostname, u.port, timeout=5, source_address=(source, 0),
-                                            context=ssl.create_default_context(cafile=cafile))
-        else:
-            c = http.client.HTTPConnection(u.hostname, u.port, timeout=5, source_address=(source, 0))
-        c.request("GET", u.path)
-        r = c.getresponse(); r.read(); c.close()
-        return [sent, time.time() - sent if r.status == 200 else math.inf]
-    except Exception:
-        return [sent, math.inf]
-with ThreadPoolExecutor(int(5 / period) + 4) as pool:
-    futures, end = [], time.time() + seconds
-    print("ready", flush=True)
-    while time.time() < end:
-        futures.append(pool.submit(one, time.time()))
-        time.sleep(period)
-    print(json.dumps([f.result() for f in futures]))
-"""
-
-
 _FRESH = itertools.count()
 
 
@@ -90,15 +61,13 @@ class Watch:
 
     def __init__(self, liveness_url: str, probe_session: Session, *, seconds: float,
                  period: float = 0.05, source: str = "127.0.0.1", cafile: str = ""):
-        self.args = (liveness_url, str(seconds), str(period), source, cafile)
+        self.args = (liveness_url, seconds, period, source, cafile)
         self.session = probe_session
         self.updates: list[float] = []
         self.liveness: list[float] = []
 
     async def __aenter__(self):
-        self._proc = await asyncio.create_subprocess_exec(sys.executable, "-c", MONITOR, *self.args,
-                                                          stdout=asyncio.subprocess.PIPE)
-        assert (await self._proc.stdout.readline()).strip() == b"ready"
+        self._proc = await liveness.start(*self.args)
         self._stop = asyncio.Event()
         self._task = asyncio.get_running_loop().create_task(self._slider())
         return self
@@ -123,10 +92,10 @@ class Watch:
             await asyncio.sleep(0.25)
 
     async def __aexit__(self, *exc):
-        out, _ = await self._proc.communicate()
+        probes = await liveness.samples(self._proc)
         self._stop.set()
         await asyncio.wait_for(self._task, 60)
-        self.liveness = [lat for _, lat in json.loads(out)]
+        self.liveness = [lat for _, lat in probes]
         return False
 
     def summary(self) -> dict:
@@ -318,6 +287,15 @@ def probe_worker(tmp_path_factory):
         yield server
 
 
+def slowloris_summary(watch: Watch, attack: dict, rss_growth: int) -> dict:
+    """What a slowloris run shows: the watch's goals, the connections and how many were cut,
+    their shortest and longest lifetime [s], the bytes the attacker got back, the RSS growth."""
+    lifetimes = attack["lifetimes"]
+    return {**watch.summary(), "connections": len(lifetimes), "cut": len(finite(lifetimes)),
+            "lifetime_min_s": round(min(lifetimes), 2), "lifetime_max_s": round(max(lifetimes), 2),
+            "bytes_back": attack["received"], "rss_growth_mib": round(rss_growth / 2**20, 1)}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("upgrade", [False, True], ids=["page", "websocket-upgrade"])
 def test_slowloris_against_a_worker_is_cut_at_its_idle_timeout(probe_worker, upgrade):
@@ -337,9 +315,7 @@ def test_slowloris_against_a_worker_is_cut_at_its_idle_timeout(probe_worker, upg
 
     watch, attack, rss_before, rss_after = run(scenario())
     lifetimes = attack["lifetimes"]
-    summary = {**watch.summary(), "connections": len(lifetimes), "cut": len(finite(lifetimes)),
-               "lifetime_min_s": round(min(lifetimes), 2), "lifetime_max_s": round(max(lifetimes), 2),
-               "bytes_back": attack["received"], "rss_growth_mib": round((rss_after - rss_before) / 2**20, 1)}
+    summary = slowloris_summary(watch, attack, rss_after - rss_before)
     print("slowloris worker", path, summary)
     watch.check_goals(summary)
     # Every connection is closed by the worker at its idle timeout (the deadline of a request
