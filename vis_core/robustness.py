@@ -423,12 +423,54 @@ def _main_peak(masses, k, c, eta, grid, log_t, modes_hz):
 def _gap_rms(grid, log_t, floor: FloorSpectrum, head_f0, head_q):
     """Gap rms [m] (B,) over the floor's range: S_gap = |H|²|T|²S_floor integrated per segment
     with the budget's rule (vis_core.budget): exact for the power law through each pair."""
-    s_floor = floor.resample(grid.ravel(), outside="zero").reshape(grid.shape)
+    return np.sqrt(_gap_power(grid, log_t, floor, head_f0, head_q))
+
+
+def _gap_power(grid, log_t, floor: FloorSpectrum, head_f0, head_q):
+    """Gap rms² [m²] (B,) on the rows' grids (B, m) with the budget's rule: the power law
+    through each pair of neighbours integrated exactly (vis_core/_integration.py).
+
+    In u = ln f the rule's segment is G = f·S_gap exponential in u, so its integral is
+    Δu times the logarithmic mean of its ends, Δu·G_max·(1 − e^{−|d|})/|d| with
+    d = ln G_2 − ln G_1: the same number as the budget's S_1 f_1 [(f_2/f_1)^(b+1) − 1]/(b+1),
+    from ln S_floor (the floor's log–log interpolant), ln |H|² and ln |T|² = 2 ln 10 · log_t
+    without leaving the log domain (two transcendental functions a point fewer, and no
+    underflow of |T|²). A floor with zeros, a grid outside the floor's range (where the
+    budget takes the trapezoid against its zero) or a value that is not finite take the
+    budget's own rule.
+    """
+    f_floor, s_floor = floor.freq_hz, floor.displacement_psd
+    u = np.log(grid)
     r2 = (grid / head_f0) ** 2
+    fast = bool(np.all(s_floor > 0)) and grid.min() >= f_floor[0] and grid.max() <= f_floor[-1]
+    if fast:
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+            ln_g = np.interp(u.ravel(), np.log(f_floor), np.log(s_floor)).reshape(grid.shape)
+            ln_g += u
+            ln_g += np.log(r2 * r2 / ((1.0 - r2) ** 2 + r2 / head_q**2))
+            ln_g += _TWO_LN10 * log_t
+            du = np.diff(u, axis=1)
+            d = np.abs(np.diff(ln_g, axis=1))
+            top = np.maximum(ln_g[:, :-1], ln_g[:, 1:])
+            small = d < 1e-8
+            factor = np.where(small, 1.0 - 0.5 * d, -np.expm1(-d) / np.where(small, 1.0, d))
+            power = (du * np.exp(top) * factor).sum(axis=1)
+        bad = ~np.isfinite(power)
+        if not np.any(bad):
+            return power
+    else:
+        power = np.empty(grid.shape[0])
+        bad = np.ones(grid.shape[0], dtype=bool)
+    g, lt, rr = grid[bad], log_t[bad], r2[bad]
+    sf = floor.resample(g.ravel(), outside="zero").reshape(g.shape)
     with np.errstate(under="ignore"):
-        h2 = r2 * r2 / ((1.0 - r2) ** 2 + r2 / head_q**2)
-        gap = h2 * s_floor * 10.0 ** (2.0 * log_t)
-    return np.sqrt(_segment_integrals(grid, gap).sum(axis=1))
+        h2 = rr * rr / ((1.0 - rr) ** 2 + rr / head_q**2)
+        gap = h2 * sf * 10.0 ** (2.0 * lt)
+    power[bad] = _segment_integrals(g, gap).sum(axis=1)
+    return power
+
+
+_TWO_LN10 = 2.0 * np.log(10.0)
 
 
 @dataclass(frozen=True)
@@ -903,50 +945,85 @@ def _search_chunk(
     return _gap_verdicts(m, np.tile(k, tile), np.tile(c, tile), np.tile(eta, tile), settings).reshape(p, rows)
 
 
+#: The runs of the full grid that :func:`_gap_verdicts` integrates before the whole grid, by
+#: index of the first mode's MODE_POINTS points: its centre (t within ±0.3, about its
+#: half-power band for ζ from 0.02 to 0.15), then the rest of its points.
+_CENTRE_RUN = (14, 26)
+#: Relative margin of a verdict from a partial sum: a partial sum is rejected only when it
+#: exceeds target² by more than this (the full sum's terms, summed in another order and with
+#: their frequencies recomputed, agree with the partial's to ~1e-14 relative).
+_VERDICT_MARGIN = 1e-9
+
+
 def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
     """Gap rms ≤ target? (B,) for rows (B, n): the verdicts of :func:`_chunk_metrics`, with what
     provably fails rejected first.
 
     The gap rms² is a sum of per-segment integrals over the row's grid (:func:`_response_grid`),
-    each ≥ 0. Where no other mode's points reach into the first mode's (its MODE_POINTS span
-    f_1·e^{±MODE_REACH}, and the next mode's start at f_2·e^{−MODE_REACH}), those points and
-    the coarse grid's points between them are a contiguous run of the row's grid, built here
-    from the same expressions, point for point the same values; their segments are segments of
-    the full integral. Where their sum alone exceeds target² (a floor that falls with frequency
-    puts most of the gap's power at the fundamental) the row fails whatever the rest holds.
-    Only the other rows are evaluated on their whole grid.
+    each ≥ 0. The grid's points between any two of its points are a contiguous run of it, and
+    their segments are segments of the full sum: their integral is a lower bound of it. The
+    runs taken here lie among the first mode's MODE_POINTS points (spanning f_1·e^{±MODE_REACH}):
+    the points there are the first mode's own, the coarse grid's and the second mode's that fall
+    inside, built from the same expressions as the full grid's, point for point the same values
+    (a row where a third mode's points reach into the first mode's goes to its whole grid). The
+    centre of the first mode comes first (:data:`_CENTRE_RUN`), then the rest of its points, each
+    time only for the rows still open: where the sum so far exceeds target² (a floor that falls
+    with frequency puts most of the gap's power at the fundamental) the row fails whatever the
+    rest holds. Only the other rows are evaluated on their whole grid, with the same code as
+    :func:`_chunk_metrics`, so the verdicts are its verdicts.
     """
     req = s.requirement
     assert s.floor is not None and isinstance(req, GapNoiseRequirement)
-    lo, hi = s.floor.freq_hz[0], s.floor.freq_hz[-1]
-    b = k.shape[0]
+    floor = s.floor
+    lo, hi = floor.freq_hz[0], floor.freq_hz[-1]
+    b, n = k.shape
+    limit = req.target_m**2 * (1.0 + _VERDICT_MARGIN)
     modes_hz, zeta = _modes(masses, k, c, eta)
     first = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
-    f_min, f_max = first.min(axis=1), first.max(axis=1)
-    alone = np.ones(b, dtype=bool)
-    if modes_hz.shape[1] > 1:
-        alone = modes_hz[:, 1] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > f_max
-    base = _base_points(lo, hi, b)
-    inside = (base >= f_min[:, None]) & (base <= f_max[:, None])
-    width = max(1, int(inside.sum(axis=1).max()))
-    picked = np.sort(np.where(inside, base, np.inf), axis=1)[:, :width]
-    picked = np.where(np.isfinite(picked), picked, f_max[:, None])  # padding: zero-width segments, integral 0
-    window = np.sort(np.concatenate([first, picked], axis=1), axis=1)
+    second = _mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
+    base = _base_points(lo, hi, 1)[0]
+    open_rows = np.ones(b, dtype=bool)
+    if n > 2:  # a third mode's points inside the first mode's: that row takes its whole grid
+        open_rows = modes_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > first[:, -1]
+    power = np.zeros(b)
+    ia, ib = _CENTRE_RUN
+    last = MODE_POINTS - 1
+    for runs in (((ia, ib),), ((0, ia), (ib, last))):
+        r = np.nonzero(open_rows)[0]
+        if r.size == 0:
+            break
+        mm = masses[r] if masses.ndim > 1 else masses
+        for i0, i1 in runs:
+            pts = _run_points(first[r], i0, i1, second[r], base)
+            power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q)
+        open_rows[r] = power[r] <= limit
     rest = np.ones(b, dtype=bool)
-    a = np.nonzero(alone)[0]
-    if a.size:
-        mm = masses[a] if masses.ndim > 1 else masses
-        w = window[a]
-        partial = _gap_rms(w, _log10_response(mm, k[a], c[a], eta[a], w), s.floor, s.head_f0, s.head_q)
-        rest[a] = ~(partial > req.target_m)
+    rest[power > limit] = False
     passes = np.zeros(b, dtype=bool)
     r = np.nonzero(rest)[0]
     if r.size:
         mm = masses[r] if masses.ndim > 1 else masses
         g = _response_grid(modes_hz[r], zeta[r], lo, hi)
-        rms = _gap_rms(g, _log10_response(mm, k[r], c[r], eta[r], g), s.floor, s.head_f0, s.head_q)
+        rms = _gap_rms(g, _log10_response(mm, k[r], c[r], eta[r], g), floor, s.head_f0, s.head_q)
         passes[r] = rms <= req.target_m
     return passes
+
+
+def _run_points(first, i0: int, i1: int, others, base) -> np.ndarray:
+    """The full grid's points from the first mode's point i0 to its point i1 (B, w) [Hz], sorted:
+    the first mode's points i0…i1, those of ``others`` (B, j) and of the coarse grid ``base``
+    (nb,) that lie between; rows with fewer points end on repeats of the last (zero-width
+    segments, integral 0)."""
+    fa, fb = first[:, i0], first[:, i1]
+    nb = base.size
+    step = np.log(base[-1] / base[0]) / (nb - 1)
+    j0 = np.clip(np.floor(np.log(fa / base[0]) / step).astype(int) - 1, 0, nb - 1)  # one below, for rounding
+    width = int(np.ceil(np.log(fb / fa).max() / step)) + 4  # from j0: one below, one above, each end
+    cols = np.clip(j0[:, None] + np.arange(width)[None, :], 0, nb - 1)
+    pts = np.concatenate([first[:, i0 : i1 + 1], others, base[cols]], axis=1)
+    inside = (pts >= fa[:, None]) & (pts <= fb[:, None])
+    pts = np.sort(np.where(inside, pts, fb[:, None]), axis=1)
+    return pts[:, : max(2, int(inside.sum(axis=1).max()))]
 
 
 #: Designs × draws decided per block of :func:`_attenuation_verdicts` (bounds its work arrays:

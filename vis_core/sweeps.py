@@ -248,7 +248,9 @@ def _vertex(a, f1, b, ya, y1, yb):
     p, q = (x1 - xa) * (y1 - yb), (x1 - xb) * (y1 - ya)
     with np.errstate(divide="ignore", invalid="ignore"):
         x = x1 - 0.5 * ((x1 - xa) * p - (x1 - xb) * q) / (p - q)
-    return np.where((x > xa) & (x < xb), np.exp(x), f1)
+    inside = (x > xa) & (x < xb)
+    # exp only of the vertices kept: np.where evaluates both branches, and a far vertex overflows
+    return np.where(inside, np.exp(np.where(inside, x, x1)), f1)
 
 
 def _golden(stack: Stack, a: np.ndarray, b: np.ndarray, k: np.ndarray | None, c: np.ndarray | None) -> np.ndarray:

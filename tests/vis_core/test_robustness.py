@@ -263,3 +263,81 @@ def test_gap_search_rejects_only_what_fails(rubber, target_m):
     assert not alone[0].all() and alone[1].all()
     verdicts = np.concatenate([rb._gap_verdicts(*r, settings) for r in rows])
     assert verdicts.any() and not verdicts.all()
+
+
+def test_gap_power_is_the_budget_rule():
+    """The log-domain integration of the gap (robustness._gap_power) against the budget's own
+    rule (vis_core._integration.segment_integrals) on the same integrand: mathematically the
+    same number, so they agree to rounding; on grids with repeated points (the clipped mode
+    points), values spanning 300 decades and steep and flat segments."""
+    from vis_core import robustness as rb
+    from vis_core._integration import segment_integrals
+
+    floor = vc.criterion_spectrum("VC-C")
+    rng = np.random.default_rng(4)
+    grid = np.sort(np.exp(rng.uniform(np.log(0.5), np.log(2e4), (50, 120))), axis=1)
+    grid[:, 10] = grid[:, 11]  # a repeated point: a zero-width segment
+    grid[:, 0], grid[:, -1] = 0.5, 2e4  # the floor's ends
+    # |T| as a random walk in log10, up to 3 decades a segment, kept above 1e-60 (the budget's
+    # rule takes its trapezoid where |T|² underflows to 0 or a segment's power overflows)
+    log_t = np.maximum(np.cumsum(rng.uniform(-3.0, 1.5, grid.shape), axis=1) * rng.uniform(0.0, 1.0, (50, 1)), -60)
+    log_t[:, 60:64] = log_t[:, 60:61]  # flat in |T|
+    got = rb._gap_power(grid, log_t, floor, 8000.0, 10.0)
+    r2 = (grid / 8000.0) ** 2
+    gap = r2 * r2 / ((1 - r2) ** 2 + r2 / 100.0) * floor.resample(grid.ravel()).reshape(grid.shape) * 10.0 ** (2 * log_t)
+    ref = segment_integrals(grid, gap).sum(axis=1)
+    assert np.all(ref > 0)
+    # ~1e-14 measured: the same rule through logarithms; 1e-11 leaves room for 120 segments' rounding
+    np.testing.assert_allclose(got, ref, rtol=1e-11, atol=0)
+    # a floor with zeros takes the budget's rule itself (trapezoid against a zero end)
+    holed = vc.FloorSpectrum(floor.freq_hz, np.where(floor.freq_hz > 100.0, 0.0, floor.displacement_psd), "holed")
+    gap0 = gap / floor.resample(grid.ravel()).reshape(grid.shape) * holed.resample(grid.ravel()).reshape(grid.shape)
+    np.testing.assert_allclose(rb._gap_power(grid, log_t, holed, 8000.0, 10.0),
+                               segment_integrals(grid, gap0).sum(axis=1), rtol=1e-14, atol=0)  # the same rule
+
+
+@pytest.mark.parametrize("rubber", [vc.MATERIALS["viton_toroidal_oliva1992"], vc.MATERIALS["viton_ligo_hysteretic"]],
+                         ids=["viscous", "hysteretic"])
+def test_gap_search_runs_are_runs_of_the_full_grid(rubber):
+    """The partial sums that reject a pair in the gap-noise search are sums over contiguous runs of
+    the pair's full grid: each run holds exactly the full grid's points between its ends, the runs
+    tile the first mode's span, and their sum never exceeds the full sum (so a rejection is a
+    rejection by the full integral)."""
+    from vis_core import robustness as rb
+
+    req = GapNoiseRequirement("VC-C", 8000.0, 10.0, 1e-12)
+    _, s = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
+    lo, hi = s.floor.freq_hz[0], s.floor.freq_hz[-1]
+    fk, fd = rb._chunk_factors(ParameterSpread(10, 20), 8, 0, 60, 8)
+    base = rb._base_points(lo, hi, 1)[0]
+    checked = 0
+    for n, m in ((1, 0.5), (2, 0.03), (3, 0.3), (5, 0.01), (8, 0.6)):
+        k, c, eta = (rubber.stiffness * fk[:, :n], rubber.damping * fd[:, :n], rubber.loss_factor * fd[:, :n])
+        masses = np.full((60, n), m)
+        modes_hz, zeta = rb._modes(masses, k, c, eta)
+        full = rb._response_grid(modes_hz, zeta, lo, hi)
+        first = rb._mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
+        second = rb._mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
+        ok = np.ones(60, dtype=bool) if n < 3 else modes_hz[:, 2] * np.exp(-rb.MODE_REACH) > first[:, -1]
+        ia, ib = rb._CENTRE_RUN
+        total = np.zeros(60)
+        for i0, i1 in ((ia, ib), (0, ia), (ib, rb.MODE_POINTS - 1)):
+            pts = rb._run_points(first, i0, i1, second, base)
+            for r in np.nonzero(ok)[0]:
+                fa, fb = first[r, i0], first[r, i1]
+                want = full[r][(full[r] >= fa) & (full[r] <= fb)]
+                np.testing.assert_array_equal(np.unique(pts[r]), np.unique(want))
+                checked += 1
+            total += rb._gap_power(pts, rb._log10_response(masses, k, c, eta, pts), s.floor, 8000.0, 10.0)
+        whole = rb._gap_power(full, rb._log10_response(masses, k, c, eta, full), s.floor, 8000.0, 10.0)
+        span = np.array([rb._gap_power(full[r : r + 1][:, (full[r] >= first[r, 0]) & (full[r] <= first[r, -1])],
+                                       rb._log10_response(masses[r : r + 1], k[r : r + 1], c[r : r + 1],
+                                                          eta[r : r + 1],
+                                                          full[r : r + 1][:, (full[r] >= first[r, 0])
+                                                                           & (full[r] <= first[r, -1])]),
+                                       s.floor, 8000.0, 10.0)[0] for r in range(60)])
+        # the three runs tile the first mode's span: their sum is the span's, to rounding
+        np.testing.assert_allclose(total[ok], span[ok], rtol=1e-12, atol=0)
+        assert np.all(total[ok] <= whole[ok] * (1 + 1e-12))  # a part of the full sum, to rounding
+        assert np.all(total[ok] < whole[ok])  # and a strict part: other segments carry power
+    assert checked > 600
