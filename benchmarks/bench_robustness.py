@@ -10,11 +10,14 @@ per draw. The goal is ≥ 50×. Also the robust design search for an attenuation
 (about 1 950 designs × 1 000 draws): its current path (every design × draw of one n in one
 batched kernel call at f_req, the crossing search only where f_req lies below a pair's highest
 mode), its former path (a crossing search for every pair) and a plain per-draw loop through the
-public API, all in this run, with the count of differing verdicts and the peak memory. The
-load average is printed beside every figure: the machine is shared.
+public API, all in this run, with the count of differing verdicts and the peak memory. Then the
+search for a gap-noise requirement, current path against every pair on its whole grid, with the
+designs whose verdicts differ counted. The load average is printed beside every figure: the
+machine is shared.
 
     .venv/bin/python benchmarks/bench_robustness.py
     .venv/bin/python benchmarks/bench_robustness.py --draws 2000 --loop-draws 100 --repeat 3
+    .venv/bin/python benchmarks/bench_robustness.py --only-gap --gap-masses 250   # 1 945 designs
 """
 
 from __future__ import annotations
@@ -119,26 +122,33 @@ def _search_benchmark(n_masses: int, loop_pairs: int, spread) -> None:
 
 def _gap_search_benchmark(n_masses: int, spread) -> None:
     """The robust design search for a gap-noise requirement (1 pm on VC-C, 8 kHz Q = 10 head):
-    current path (a pair whose first mode's segments alone exceed the target is rejected before its
-    whole grid is evaluated) against the former one (every pair on its whole grid), same run."""
+    current path (runs of each pair's grid summed from its first mode's centre outward, the pair
+    rejected as soon as its sum exceeds target², the whole grid only where the sum ends within
+    rounding of the target) against the former one (every pair on its whole grid), same run, with
+    the count of designs whose passing draws differ. Wall and CPU time (this process's CPU: the
+    machine is shared, so the wall time depends on what others run)."""
     lim = vc.DesignLimits(n_plate_masses=n_masses)
     draws, seed = 1000, 1
     for name, target in (("viton_toroidal_oliva1992", 1e-12), ("viton_ligo_hysteretic", 4e-12)):
         rubber = vc.MATERIALS[name]
         req = vc.GapNoiseRequirement("VC-C", 8000.0, 10.0, target)
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         res = robust_design_search(rubber, spread, req, lim, draws=draws, seed=seed)
-        t_new = time.perf_counter() - t
+        t_new, cpu_new = time.perf_counter() - t, time.process_time() - cpu
+        load_new = _load()
         _, settings = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         old = _old_search_passes(vc.design_search(rubber, req, lim), rubber, spread, draws, seed, lim.max_stages, settings)
-        t_old = time.perf_counter() - t
+        t_old, cpu_old = time.perf_counter() - t, time.process_time() - cpu
         feas = res.search.feasible
         pairs = int(feas.sum()) * draws
-        same = np.array_equal(old[feas], res.probability[feas] * draws)
+        differ = int(np.sum(old[feas] != res.probability[feas] * draws))
         print(f"robust design search, {req.describe()}, {name}: {pairs // draws} designs × {draws} draws "
-              f"(P > 0 for {int((res.probability[feas] > 0).sum())}): current {t_new:6.2f} s = {pairs / t_new:7.0f} "
-              f"design-draws/s, former {t_old:6.2f} s: ratio {t_old / t_new:4.1f}x; identical: {same}; {_load()}")
+              f"(P > 0 for {int((res.probability[feas] > 0).sum())})")
+        print(f"  current {t_new:6.2f} s wall, {cpu_new:6.2f} s CPU = {pairs / cpu_new:7.0f} design-draws per CPU s; "
+              f"{load_new}")
+        print(f"  former  {t_old:6.2f} s wall, {cpu_old:6.2f} s CPU; ratio {cpu_old / cpu_new:4.1f}x CPU "
+              f"({t_old / t_new:4.1f}x wall); designs whose passing draws differ: {differ}; {_load()}")
 
 
 def _pair_verdict(res, i, d, rubber, spread, lim, settings) -> bool:
@@ -160,12 +170,17 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="repeats; the best is kept (default 3)")
     ap.add_argument("--search-masses", type=int, default=250, help="plate masses per n in the search (default 250)")
     ap.add_argument("--gap-masses", type=int, default=25,
-                    help="plate masses per n in the gap-noise search (default 25)")
+                    help="plate masses per n in the gap-noise search (default 25: 194 designs; 250: 1 945)")
+    ap.add_argument("--only-gap", action="store_true", help="run only the gap-noise search")
     ap.add_argument("--search-loop-pairs", type=int, default=300,
                     help="design × draw pairs the plain loop of the search decides (default 300)")
     args = ap.parse_args(argv)
-    stack = vc.paper_case("fig6").stack  # six stages: the paper's Fig. 6
     spread = ParameterSpread(10.0, 20.0)
+    if args.only_gap:
+        print(_uptime())
+        _gap_search_benchmark(args.gap_masses, spread)
+        return 0
+    stack = vc.paper_case("fig6").stack  # six stages: the paper's Fig. 6
     monte_carlo(stack, spread, draws=50, seed=10_000)  # warm-up (imports, first allocations)
     vec, loop = [], []
     print(f"Fig. 6 stack, spread {spread.describe()}; metrics: isolation frequency, main peak, gap rms on VC-C")

@@ -175,6 +175,9 @@ def _chunk_rows(draws: int, j: int) -> int:
 
 
 # -- batched metrics ----------------------------------------------------------------------
+_ONE = np.ones(1)
+
+
 def _db(masses, k, c, eta, freq):
     """Top-stage dB at ``freq`` (B, m) for rows (B, n), in blocks that keep work arrays small."""
     b, m = freq.shape
@@ -183,7 +186,10 @@ def _db(masses, k, c, eta, freq):
     for r0 in range(0, b, rows):
         r1 = min(b, r0 + rows)
         mm = masses if masses.ndim == 1 else masses[r0:r1]
-        z = element_stiffness(k[r0:r1], c[r0:r1], eta[r0:r1], TWO_PI * freq[r0:r1])
+        if np.any(c[r0:r1]):
+            z = element_stiffness(k[r0:r1], c[r0:r1], eta[r0:r1], TWO_PI * freq[r0:r1])
+        else:  # no viscous term: z = K(1 + jη), the same at every frequency (broadcast along it)
+            z = element_stiffness(k[r0:r1], c[r0:r1], eta[r0:r1], _ONE)[:1]
         out[r0:r1] = 20.0 * top_log10_magnitude(mm, z, freq[r0:r1])
     return out
 
@@ -208,9 +214,12 @@ def _modes(masses, k, c, eta, damping_ratios=True):
         return np.sqrt(np.clip(np.linalg.eigvalsh(chain(k)), 1e-300, None)) / TWO_PI, None
     w2, vec = np.linalg.eigh(chain(k))
     w = np.sqrt(np.clip(w2, 1e-300, None))
-    cm = np.einsum("bik,bij,bjk->bk", vec, chain(c), vec)
-    hm = np.einsum("bik,bij,bjk->bk", vec, chain(k * eta), vec)
-    zeta = cm / (2.0 * w) + hm / (2.0 * w2.clip(1e-300))
+    # a term that is zero everywhere (no viscous or no hysteretic damping) adds exactly 0: skipped
+    zeta = np.zeros((b, n))
+    if np.any(c):
+        zeta += np.einsum("bik,bij,bjk->bk", vec, chain(c), vec) / (2.0 * w)
+    if np.any(eta):
+        zeta += np.einsum("bik,bij,bjk->bk", vec, chain(k * eta), vec) / (2.0 * w2.clip(1e-300))
     return w / TWO_PI, zeta
 
 
@@ -949,6 +958,12 @@ def _search_chunk(
 #: index of the first mode's MODE_POINTS points: its centre (t within ±0.3, about its
 #: half-power band for ζ from 0.02 to 0.15), then the rest of its points.
 _CENTRE_RUN = (14, 26)
+
+
+def _first_mode_stages() -> tuple:
+    """The runs of each stage of :func:`_gap_verdicts`: the centre, then the rest of the span."""
+    ia, ib = _CENTRE_RUN
+    return (((ia, ib),), ((0, ia), (ib, MODE_POINTS - 1)))
 #: Relative margin of a verdict from a partial sum: a partial sum is rejected only when it
 #: exceeds target² by more than this (the full sum's terms, summed in another order and with
 #: their frequencies recomputed, agree with the partial's to ~1e-14 relative).
@@ -982,13 +997,12 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
     first = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
     second = _mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
     base = _base_points(lo, hi, 1)[0]
-    open_rows = np.ones(b, dtype=bool)
+    ok = np.ones(b, dtype=bool)
     if n > 2:  # a third mode's points inside the first mode's: that row takes its whole grid
-        open_rows = modes_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > first[:, -1]
+        ok = modes_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > first[:, -1]
+    open_rows = ok.copy()
     power = np.zeros(b)
-    ia, ib = _CENTRE_RUN
-    last = MODE_POINTS - 1
-    for runs in (((ia, ib),), ((0, ia), (ib, last))):
+    for runs in _first_mode_stages():
         r = np.nonzero(open_rows)[0]
         if r.size == 0:
             break
@@ -997,16 +1011,60 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
             pts = _run_points(first[r], i0, i1, second[r], base)
             power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q)
         open_rows[r] = power[r] <= limit
-    rest = np.ones(b, dtype=bool)
-    rest[power > limit] = False
+    # the rows whose first mode's span is summed and still open: the rest of their grid, the
+    # part above the span first (the higher modes: most of what is left), one mode's worth of
+    # points at a time, each row dropped as soon as its sum exceeds target²
+    target2 = req.target_m**2
+    reference = ~ok  # rows summed on their whole grid as _chunk_metrics sums it
     passes = np.zeros(b, dtype=bool)
-    r = np.nonzero(rest)[0]
+    rest = np.nonzero(ok & (power <= limit))[0]
+    if rest.size:
+        grid = _response_grid(modes_hz[rest], zeta[rest], lo, hi)
+        for part in _grid_parts(grid, first[rest, 0], first[rest, -1]):
+            j = np.nonzero(power[rest] <= limit)[0]
+            if j.size == 0:
+                break
+            r = rest[j]
+            pts = part[j]
+            mm = masses[r] if masses.ndim > 1 else masses
+            power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q)
+        total = power[rest]
+        passes[rest] = total <= target2 * (1.0 - _VERDICT_MARGIN)
+        # a sum within rounding of target² is summed again, whole
+        reference[rest] = ~passes[rest] & (total <= limit)
+    r = np.nonzero(reference)[0]
     if r.size:
         mm = masses[r] if masses.ndim > 1 else masses
         g = _response_grid(modes_hz[r], zeta[r], lo, hi)
         rms = _gap_rms(g, _log10_response(mm, k[r], c[r], eta[r], g), floor, s.head_f0, s.head_q)
         passes[r] = rms <= req.target_m
     return passes
+
+
+#: Points of one part of the rest of a grid in :func:`_gap_verdicts` (about one mode's).
+_PART_POINTS = MODE_POINTS
+
+
+def _grid_parts(grid, f_a, f_b):
+    """The sorted rows' points above f_b, then those below f_a (f_a ≤ f_b points of each row),
+    as consecutive runs of about :data:`_PART_POINTS` points, each sharing its first point with
+    the previous one's last: with the run [f_a, f_b] they tile the grid, so their integrals add
+    up to the whole. Runs are compacted to the left; rows with fewer points end on repeats
+    (zero-width segments)."""
+    b, m = grid.shape
+    rows = np.arange(b)[:, None]
+    start = np.argmax(grid >= f_b[:, None], axis=1)  # f_b is a point of the row: found
+    width = m - int(start.min())
+    cols = np.minimum(start[:, None] + np.arange(width)[None, :], m - 1)
+    above = grid[rows, cols]
+    for c0 in range(0, width - 1, _PART_POINTS):
+        yield above[:, c0 : c0 + _PART_POINTS + 1]
+    stop = np.argmax(grid > f_a[:, None], axis=1)  # columns [0, stop) are ≤ f_a
+    width = int(stop.max())
+    if width > 1:
+        below = np.minimum(grid[:, :width], f_a[:, None])
+        for c0 in range(0, width - 1, _PART_POINTS):
+            yield below[:, c0 : c0 + _PART_POINTS + 1]
 
 
 def _run_points(first, i0: int, i1: int, others, base) -> np.ndarray:

@@ -341,3 +341,47 @@ def test_gap_search_runs_are_runs_of_the_full_grid(rubber):
         assert np.all(total[ok] <= whole[ok] * (1 + 1e-12))  # a part of the full sum, to rounding
         assert np.all(total[ok] < whole[ok])  # and a strict part: other segments carry power
     assert checked > 600
+
+
+def test_gap_search_parts_tile_the_grid_and_near_verdicts_take_the_whole_grid():
+    """The rest of a pair's grid is summed in runs (above the first mode's span, then below it)
+    that, with the span, tile the grid: their sum is the whole grid's. A pair whose sum lies
+    within the verdict margin of target² is summed again whole (robustness._chunk_metrics): a
+    target set to a pair's own rms gives that pair a pass, exactly as the full integral does."""
+    from vis_core import robustness as rb
+
+    rubber = vc.MATERIALS["viton_ligo_hysteretic"]
+    req = GapNoiseRequirement("VC-C", 8000.0, 10.0, 4e-12)
+    _, s = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
+    lo, hi = s.floor.freq_hz[0], s.floor.freq_hz[-1]
+    fk, fd = rb._chunk_factors(ParameterSpread(10, 20), 9, 0, 50, 6)
+    n = 6
+    masses = np.full((50, n), 0.2)
+    k, c, eta = rubber.stiffness * fk[:, :n], rubber.damping * fd[:, :n], rubber.loss_factor * fd[:, :n]
+    modes_hz, zeta = rb._modes(masses, k, c, eta)
+    grid = rb._response_grid(modes_hz, zeta, lo, hi)
+    first = rb._mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
+    span = np.where((grid >= first[:, :1]) & (grid <= first[:, -1:]), grid, first[:, -1:])
+    span = np.sort(span, axis=1)[:, : int(((grid >= first[:, :1]) & (grid <= first[:, -1:])).sum(axis=1).max())]
+    total = rb._gap_power(span, rb._log10_response(masses, k, c, eta, span), s.floor, 8000.0, 10.0)
+    seen = [set(map(float, row)) for row in span]
+    parts = list(rb._grid_parts(grid, first[:, 0], first[:, -1]))
+    assert len(parts) > 3  # several runs above (five higher modes) and one below
+    for part in parts:
+        assert np.all(np.diff(part, axis=1) >= 0)
+        total += rb._gap_power(part, rb._log10_response(masses, k, c, eta, part), s.floor, 8000.0, 10.0)
+        for row, pts in zip(seen, part):
+            row.update(map(float, pts))
+    for row, pts in zip(seen, grid):
+        assert row == set(map(float, pts))  # every point of the grid, and no other
+    whole = rb._gap_power(grid, rb._log10_response(masses, k, c, eta, grid), s.floor, 8000.0, 10.0)
+    np.testing.assert_allclose(total, whole, rtol=1e-12, atol=0)  # the same segments, summed in another order
+    # a target at a pair's own full-grid rms: within the margin, so decided by the full integral
+    ref = rb._chunk_metrics(masses, k, c, eta, s)["gap_rms_m"]
+    i = int(np.argsort(ref)[25])
+    for target in (ref[i], np.nextafter(ref[i], 0.0)):
+        _, st = rb._requirement_and_settings(GapNoiseRequirement("VC-C", 8000.0, 10.0, target), None, 8000.0, 10.0,
+                                             None, ())
+        got = rb._gap_verdicts(masses, k, c, eta, st)
+        np.testing.assert_array_equal(got, rb._chunk_metrics(masses, k, c, eta, st)["passes"])
+        assert got[i] == (target == ref[i])
