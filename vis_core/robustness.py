@@ -194,32 +194,68 @@ def _db(masses, k, c, eta, freq):
     return out
 
 
+def _chain(v, inv=None):
+    """The chain's matrix of element constants v (B, n): v_i + v_{i+1} on the diagonal, −v_{i+1}
+    beside it; scaled by M^-1/2 on both sides when ``inv`` = 1/√M (B, n) is given."""
+    b, n = v.shape
+    mat = np.zeros((b, n, n))
+    idx = np.arange(n)
+    mat[:, idx, idx] = v
+    mat[:, idx[:-1], idx[:-1]] += v[:, 1:]
+    mat[:, idx[:-1], idx[1:]] = -v[:, 1:]
+    mat[:, idx[1:], idx[:-1]] = -v[:, 1:]
+    return mat if inv is None else mat * inv[:, :, None] * inv[:, None, :]
+
+
 def _modes(masses, k, c, eta, damping_ratios=True):
     """Undamped natural frequencies [Hz] (B, n), ascending, and modal damping ratios (B, n)
-    (None unless ``damping_ratios``)."""
+    (None unless ``damping_ratios``). Rows whose masses are all equal (every design of the
+    design search without a head mass) take :func:`_unit_modes` scaled by :func:`_scaled_modes`:
+    M^-1/2 K M^-1/2 = K/m has K's eigenvectors and its eigenvalues over m."""
     b, n = k.shape
     m = np.broadcast_to(masses, (b, n))
+    if np.all(m == m[:, :1]):
+        return _scaled_modes(m[:, :1], *_unit_modes(k, c, eta, damping_ratios))
     inv = 1.0 / np.sqrt(m)
-
-    def chain(v):
-        mat = np.zeros((b, n, n))
-        idx = np.arange(n)
-        mat[:, idx, idx] = v
-        mat[:, idx[:-1], idx[:-1]] += v[:, 1:]
-        mat[:, idx[:-1], idx[1:]] = -v[:, 1:]
-        mat[:, idx[1:], idx[:-1]] = -v[:, 1:]
-        return mat * inv[:, :, None] * inv[:, None, :]
-
     if not damping_ratios:
-        return np.sqrt(np.clip(np.linalg.eigvalsh(chain(k)), 1e-300, None)) / TWO_PI, None
-    w2, vec = np.linalg.eigh(chain(k))
+        return np.sqrt(np.clip(np.linalg.eigvalsh(_chain(k, inv)), 1e-300, None)) / TWO_PI, None
+    w2, vec = np.linalg.eigh(_chain(k, inv))
     w = np.sqrt(np.clip(w2, 1e-300, None))
     # a term that is zero everywhere (no viscous or no hysteretic damping) adds exactly 0: skipped
     zeta = np.zeros((b, n))
     if np.any(c):
-        zeta += np.einsum("bik,bij,bjk->bk", vec, chain(c), vec) / (2.0 * w)
+        zeta += np.einsum("bik,bij,bjk->bk", vec, _chain(c, inv), vec) / (2.0 * w)
     if np.any(eta):
-        zeta += np.einsum("bik,bij,bjk->bk", vec, chain(k * eta), vec) / (2.0 * w2.clip(1e-300))
+        zeta += np.einsum("bik,bij,bjk->bk", vec, _chain(k * eta, inv), vec) / (2.0 * w2.clip(1e-300))
+    return w / TWO_PI, zeta
+
+
+def _unit_modes(k, c, eta, damping_ratios=True):
+    """The chain on unit masses: eigenvalues λ of K [N/m] (B, n), ascending, and (when
+    ``damping_ratios``) the modal projections φᵀCφ and φᵀ(ηK)φ (B, n) (None for a term that is
+    zero everywhere), φ the orthonormal eigenvectors."""
+    if not damping_ratios:
+        return np.linalg.eigvalsh(_chain(k)), None
+    lam, vec = np.linalg.eigh(_chain(k))
+    cm = np.einsum("bik,bij,bjk->bk", vec, _chain(c), vec) if np.any(c) else None
+    hm = np.einsum("bik,bij,bjk->bk", vec, _chain(k * eta), vec) if np.any(eta) else None
+    return lam, (cm, hm)
+
+
+def _scaled_modes(m, lam, damping):
+    """Modes [Hz] and damping ratios of equal masses m [kg] from :func:`_unit_modes`' λ and
+    ``damping``: ω² = λ/m, ζ = (φᵀCφ/m)/(2ω) + (φᵀηKφ/m)/(2ω²). ``m`` broadcasts against λ:
+    (B, 1) for rows, or (p, 1, 1) designs against (r, n) draws for (p, r, n)."""
+    w2 = lam / m
+    w = np.sqrt(np.clip(w2, 1e-300, None))
+    if damping is None:
+        return w / TWO_PI, None
+    cm, hm = damping
+    zeta = np.zeros(w2.shape)
+    if cm is not None:
+        zeta += (cm / m) / (2.0 * w)
+    if hm is not None:
+        zeta += (hm / m) / (2.0 * w2.clip(1e-300))
     return w / TWO_PI, zeta
 
 
@@ -951,26 +987,34 @@ def _search_chunk(
         return _attenuation_verdicts(masses, k, c, eta, settings.requirement)
     m = np.repeat(masses, rows, axis=0)
     tile = (p, 1)
-    return _gap_verdicts(m, np.tile(k, tile), np.tile(c, tile), np.tile(eta, tile), settings).reshape(p, rows)
+    modes = None
+    if np.all(masses == masses[:, :1]):  # equal masses: one eigen-solve per draw for every design
+        lam, damping = _unit_modes(k, c, eta)
+        mp = masses[:, :1, None]  # (p, 1, 1) against (r, n): the same values as _modes row by row
+        f, z = _scaled_modes(mp, lam[None], tuple(None if d is None else d[None] for d in damping))
+        modes = (f.reshape(p * rows, n), z.reshape(p * rows, n))
+    kt, ct, et = np.tile(k, tile), np.tile(c, tile), np.tile(eta, tile)
+    return _gap_verdicts(m, kt, ct, et, settings, modes).reshape(p, rows)
 
 
-#: The runs of the full grid that :func:`_gap_verdicts` integrates before the whole grid, by
-#: index of the first mode's MODE_POINTS points: its centre (t within ±0.3, about its
-#: half-power band for ζ from 0.02 to 0.15), then the rest of its points.
+#: The runs of the full grid that :func:`_gap_verdicts` sums first, stage by stage, by index of
+#: the first mode's MODE_POINTS points: its centre (t within ±0.3, about its half-power band
+#: for ζ from 0.02 to 0.15), then the rest of its points. (A narrower or wider centre, or a
+#: third stage, measured within noise of this on the benchmark's searches.)
 _CENTRE_RUN = (14, 26)
+_FIRST_MODE_STAGES = (
+    (_CENTRE_RUN,),
+    ((0, _CENTRE_RUN[0]), (_CENTRE_RUN[1], MODE_POINTS - 1)),
+)
 
 
-def _first_mode_stages() -> tuple:
-    """The runs of each stage of :func:`_gap_verdicts`: the centre, then the rest of the span."""
-    ia, ib = _CENTRE_RUN
-    return (((ia, ib),), ((0, ia), (ib, MODE_POINTS - 1)))
 #: Relative margin of a verdict from a partial sum: a partial sum is rejected only when it
 #: exceeds target² by more than this (the full sum's terms, summed in another order and with
 #: their frequencies recomputed, agree with the partial's to ~1e-14 relative).
 _VERDICT_MARGIN = 1e-9
 
 
-def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
+def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
     """Gap rms ≤ target? (B,) for rows (B, n): the verdicts of :func:`_chunk_metrics`, with what
     provably fails rejected first.
 
@@ -985,7 +1029,8 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
     time only for the rows still open: where the sum so far exceeds target² (a floor that falls
     with frequency puts most of the gap's power at the fundamental) the row fails whatever the
     rest holds. Only the other rows are evaluated on their whole grid, with the same code as
-    :func:`_chunk_metrics`, so the verdicts are its verdicts.
+    :func:`_chunk_metrics`, so the verdicts are its verdicts. ``modes``: the rows' (modes [Hz],
+    damping ratios), the values :func:`_modes` gives them, when the caller has them already.
     """
     req = s.requirement
     assert s.floor is not None and isinstance(req, GapNoiseRequirement)
@@ -993,7 +1038,7 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
     lo, hi = floor.freq_hz[0], floor.freq_hz[-1]
     b, n = k.shape
     limit = req.target_m**2 * (1.0 + _VERDICT_MARGIN)
-    modes_hz, zeta = _modes(masses, k, c, eta)
+    modes_hz, zeta = _modes(masses, k, c, eta) if modes is None else modes
     first = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
     second = _mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
     base = _base_points(lo, hi, 1)[0]
@@ -1002,7 +1047,7 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings) -> np.ndarray:
         ok = modes_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > first[:, -1]
     open_rows = ok.copy()
     power = np.zeros(b)
-    for runs in _first_mode_stages():
+    for runs in _FIRST_MODE_STAGES:
         r = np.nonzero(open_rows)[0]
         if r.size == 0:
             break

@@ -385,3 +385,31 @@ def test_gap_search_parts_tile_the_grid_and_near_verdicts_take_the_whole_grid():
         got = rb._gap_verdicts(masses, k, c, eta, st)
         np.testing.assert_array_equal(got, rb._chunk_metrics(masses, k, c, eta, st)["passes"])
         assert got[i] == (target == ref[i])
+
+
+@pytest.mark.parametrize("rubber", [vc.MATERIALS["viton_toroidal_oliva1992"], vc.MATERIALS["viton_ligo_hysteretic"]],
+                         ids=["viscous", "hysteretic"])
+def test_equal_mass_modes_are_shared_bit_for_bit_and_agree_with_the_general_solve(rubber):
+    """The search solves the unit-mass chain once per draw and scales it for every design of equal
+    plates: the values _modes gives each (design, draw) row, bit for bit (so the grids, and the
+    verdicts, are those of the full path); and the same modes as the general M^-1/2 K M^-1/2
+    solve and vis_core.natural_frequencies."""
+    from vis_core import robustness as rb
+
+    fk, fd = rb._chunk_factors(ParameterSpread(10, 20), 2, 0, 100, 8)
+    for n in (1, 4, 8):
+        k, c, eta = rubber.stiffness * fk[:, :n], rubber.damping * fd[:, :n], rubber.loss_factor * fd[:, :n]
+        plates = np.geomspace(0.01, 0.6, 7)
+        lam, damping = rb._unit_modes(k, c, eta)
+        f, z = rb._scaled_modes(plates[:, None, None], lam[None], tuple(None if d is None else d[None] for d in damping))
+        m = np.repeat(np.repeat(plates[:, None], n, axis=1), 100, axis=0)
+        tiled = (np.tile(k, (7, 1)), np.tile(c, (7, 1)), np.tile(eta, (7, 1)))
+        f_rows, z_rows = rb._modes(m, *tiled)
+        np.testing.assert_array_equal(f.reshape(-1, n), f_rows)
+        np.testing.assert_array_equal(z.reshape(-1, n), z_rows)
+        # against the general solve (masses made unequal by one part in 1e12) and the public API
+        f_gen, z_gen = rb._modes(m * (1 + 1e-12 * np.arange(n)), *tiled)
+        np.testing.assert_allclose(f_rows, f_gen, rtol=1e-10)  # eigenvalues of a well-conditioned chain
+        np.testing.assert_allclose(z_rows, z_gen, rtol=1e-8, atol=1e-14)  # ratios of projections
+        ref = vc.natural_frequencies(vc.Stack(m[150], tiled[0][150], tiled[1][150], tiled[2][150]))
+        np.testing.assert_allclose(f_rows[150], ref, rtol=1e-10)
