@@ -41,9 +41,14 @@ What each metric needs (evaluated for all draws at once)
   the draws, in blocks). Only the remaining pairs take the crossing search. The verdicts are
   those of the crossing search (tests/vis_core/test_robustness.py, and draw for draw in
   benchmarks/bench_robustness.py).
-* The design search's gap-noise verdict first integrates only the segments of each pair's
-  first mode (:func:`_gap_verdicts`): a sum of non-negative segment integrals that already
-  exceeds target² fails the pair exactly; the other pairs take their whole grid.
+* The design search's gap-noise verdict (:func:`_gap_verdicts`) sums each pair's grid in
+  contiguous runs, from the centre of its first mode outward, then the higher modes one
+  mode's worth of points at a time, then the points below: every segment integral is ≥ 0, so
+  a pair whose sum so far exceeds target² fails exactly, and is dropped there (in the
+  benchmark's searches: every pair of the viscous one after about 15 points, 40 % of the
+  hysteretic one's). A pair whose whole sum ends within 1e-9 of target² is summed again
+  whole, as the Monte Carlo sums it, so the verdicts are the full integral's. Designs of equal
+  plates share one unit-mass eigen-solve per draw (bit for bit what :func:`_modes` gives each).
 
 The probability of passing is p̂ = k/N with standard error √(p̂(1 − p̂)/N) and Wilson's 95 %
 score interval (E. B. Wilson, J. Am. Stat. Assoc. 22, 209, 1927), which stays inside 0–1
