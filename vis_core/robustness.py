@@ -1046,6 +1046,8 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
     modes_hz, zeta = _modes(masses, k, c, eta) if modes is None else modes
     first = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
     second = _mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
+    # the second mode's points inside the first's span are its lowest ones (ascending): a prefix
+    second = second[:, : int((second <= first[:, -1:]).sum(axis=1).max(initial=0))]
     base = _base_points(lo, hi, 1)[0]
     ok = np.ones(b, dtype=bool)
     if n > 2:  # a third mode's points inside the first mode's: that row takes its whole grid
