@@ -26,9 +26,14 @@ from stm_vis_app.encoding import NAN_CODE, TOP_CODE, encode
 from stm_vis_app.view_settings import SURFACE_NF, SURFACE_NK, log_grid
 from stm_vis_app.views.registry import View, register_view
 
-#: Colour scale floor below the surface maximum [dB]: the deep attenuation of many stages
-#: (−500 dB and below) would otherwise squeeze the resonances into one colour.
-COLOR_SPAN_DB = 400.0
+#: Floor of the colour scale and of the 3D scene [dB]: 80 dB below the paper's −120 dB goal. The
+#: deep attenuation of many stages (−500 dB and below) would otherwise squeeze the resonances into
+#: one colour and the 3D relief into a thin band; deeper values are drawn in the floor's colour
+#: (and, in 3D, on the floor) while every hover reads the true value.
+FLOOR_DB = -200.0
+#: The least span of the colour scale [dB], for a surface whose top is itself near or below the floor
+#: (a frequency range far above every resonance).
+MIN_SPAN_DB = 100.0
 
 
 @dataclass(frozen=True)
@@ -49,9 +54,11 @@ def drag_surface_inputs(si: SurfaceInputs) -> SurfaceInputs:
 
 
 def color_limits(db: np.ndarray) -> tuple[float, float]:
+    """(floor, top) [dB] of the colour scale: the surface's top, and its bottom but not below
+    FLOOR_DB (nor less than MIN_SPAN_DB under the top)."""
     finite = db[np.isfinite(db)]
     zmax = float(finite.max()) if finite.size else 0.0
-    zmin = max(float(finite.min()) if finite.size else -1.0, zmax - COLOR_SPAN_DB)
+    zmin = max(float(finite.min()) if finite.size else -1.0, min(FLOOR_DB, zmax - MIN_SPAN_DB))
     return zmin, zmax
 
 
@@ -104,7 +111,7 @@ class MapView(View):
             name="map-fig", css_classes=["plot-map-fig"], x_axis_type="log", y_axis_type="log", height=460,
             sizing_mode="stretch_width", x_range=Range1d(lo, hi), y_range=Range1d(klo, khi),
             tools="tap,pan,wheel_zoom,box_zoom,reset,save", x_axis_label="frequency [Hz]", y_axis_label="K [N/m]",
-            title="Top stage dB; tap to pick K (ridge: main peak)", min_border_left=70)
+            title="Top stage dB; tap to pick K (white line: main peak)", min_border_left=70)
         self.map.toolbar.logo = None
         self.image_src = ColumnDataSource(
             data=dict(image=[np.full((1, 1), NAN_CODE, dtype=np.uint16)], x=[lo], y=[klo], dw=[hi - lo], dh=[khi - klo],
@@ -113,11 +120,9 @@ class MapView(View):
         self.image = self.map.image(image="image", x="x", y="y", dw="dw", dh="dh", source=self.image_src,
                                     color_mapper=self.code_mapper)
         self.ridge_src = ColumnDataSource(data=dict(f=np.empty(0), k=np.empty(0)), name="map-ridge-src")
-        self.ridge_line = self.map.line("f", "k", source=self.ridge_src, line_color="white", line_width=2,
-                                        legend_label="main peak")
+        # no legend: the title names the line, and a legend box inside the plot covered the map
+        self.ridge_line = self.map.line("f", "k", source=self.ridge_src, line_color="white", line_width=2)
         self.ridge_pts = self.map.scatter("f", "k", source=self.ridge_src, size=3, color="white")
-        self.map.legend.location = "bottom_right"
-        self.map.legend.background_fill_alpha = 0.5
         self.map.add_tools(HoverTool(renderers=[self.ridge_pts], tooltips=[("K", "@k{0.[000]a} N/m"),
                                                                            ("main peak", "@f{0,0.[00]} Hz")]))
         db_of_code = CustomJSHover(args=dict(src=self.image_src), code=f"""
