@@ -91,6 +91,44 @@ def fmt(x: float) -> str:
     return f"{x:g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
 
 
+#: Significant digits of a number the app makes rather than a person types: a slider's position
+#: (10**x), a value a preset derives (√2 Hz), the best point of a search. One slider step (0.01 in
+#: log10) is 2.3 %, so 3 digits still tell every step apart, and the paper and the literature
+#: presets state their inputs to 2 or 3 digits. Typed values are kept as typed.
+READABLE_DIGITS = 3
+
+
+def round_sig(x: float, digits: int = READABLE_DIGITS) -> float:
+    """``x`` rounded to ``digits`` significant digits (10**0.3 → 2.0, not 1.9952623149688795)."""
+    if x == 0 or not math.isfinite(x):
+        return x
+    return float(f"{x:.{digits}g}")
+
+
+def readable(data, digits: int = READABLE_DIGITS):
+    """``data`` (a number, or a dict or list holding numbers, e.g. a chain's JSON) with every float
+    rounded by :func:`round_sig`; integers, bools and texts unchanged."""
+    if isinstance(data, dict):
+        return {k: readable(v, digits) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return type(data)(readable(v, digits) for v in data)
+    if isinstance(data, (float, np.floating)):
+        return round_sig(float(data), digits)
+    return data
+
+
+def significant_digits(text: str) -> int:
+    """How many significant digits a number's text shows ('0.0263' 3, '81200' 3, '1.7742957942003377e-05'
+    17); 0 for a text that is not a number. Trailing zeros of a whole number are not counted."""
+    mantissa = text.strip().lower().replace("\u2212", "-").lstrip("+-").split("e")[0]
+    if not mantissa or not mantissa.replace(".", "", 1).isdigit():
+        return 0
+    digits = mantissa.replace(".", "").lstrip("0")
+    if "." not in mantissa:
+        digits = digits.rstrip("0")
+    return len(digits) or 1
+
+
 def entry_text(x) -> str:
     """A number as an entry box shows it: exact and short ('81200', '0.026', '1e-05'; '' for None)."""
     if x is None:
@@ -116,27 +154,32 @@ def text(label: str, value, *, max_chars: int = MAX_TEXT_CHARS, valid: str = "te
     return value
 
 
+def real(label: str, value, valid: str) -> float:
+    """A float from a number or its text (the size checked first; '−' read as '-'), not yet
+    checked for range or finiteness; InputError(label, value, valid) when it is no number."""
+    if isinstance(value, str):
+        if len(value) > MAX_TEXT_CHARS:
+            raise InputError(label, value, too_long(valid))
+        try:
+            return float(value.strip().replace("\u2212", "-"))
+        except ValueError:
+            raise InputError(label, value, valid) from None
+    if value is None or not is_real(value):
+        raise InputError(label, value, valid)
+    return float(value)
+
+
 def number(label: str, value, lo: float, hi: float, unit: str = "", *, integer: bool = False,
            allow_none: bool = False):
     """A finite number in [lo, hi] from a number or its text; an int when ``integer``."""
     valid = f"{'an integer' if integer else 'a number'} from {fmt(lo)} to {fmt(hi)}{' ' + unit if unit else ''}"
     if value is None and allow_none:
         return None
-    if isinstance(value, str):
-        if len(value) > MAX_TEXT_CHARS:
-            raise InputError(label, value, too_long(valid))
-        stripped = value.strip()
-        if allow_none and stripped == "":
-            return None
-        try:
-            value = float(stripped.replace("\u2212", "-"))
-        except ValueError:
-            raise InputError(label, value, valid) from None
-    if value is None or not is_real(value):
-        raise InputError(label, value, valid)
-    x = float(value)
+    if allow_none and isinstance(value, str) and len(value) <= MAX_TEXT_CHARS and value.strip() == "":
+        return None
+    x = real(label, value, valid)
     if not math.isfinite(x) or not lo <= x <= hi or (integer and x != int(x)):
-        raise InputError(label, value, valid)
+        raise InputError(label, x, valid)  # the number read, as the person wrote it: -3, not '-3'
     return int(x) if integer else x
 
 

@@ -14,6 +14,7 @@ Units: SI inside; the loop delay is entered in µs.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from functools import lru_cache
@@ -41,6 +42,84 @@ PREAMP_BOUNDS = (1.0, 1e9)  # [Hz]
 DELAY_US_BOUNDS = (0.0, 1e5)  # [µs]: up to 0.1 s
 SCAN_SPAN_BOUNDS = (1.5, 1000.0)  # [-] the searched parameter from value/span to value·span
 SCAN_POINTS = 21
+
+
+#: Units of an item's fields, from their names' suffixes (vis_core's to_dict names carry them).
+_UNITS = (("_n_per_m", "N/m"), ("_ns_per_m", "N·s/m"), ("_s_per_m", "S/m"), ("_kg_m3", "kg/m³"), ("_m2", "m²"),
+          ("_hz", "Hz"), ("_kg", "kg"), ("_pa", "Pa"), ("_n", "N"), ("_t", "T"), ("_s", "s"), ("_m", "m"))
+
+
+def unit_of(name: str) -> str:
+    """The unit of an item's field, from its name's suffix ('-' for a pure number)."""
+    for suffix, unit in _UNITS:
+        if name.endswith(suffix):
+            return unit
+    return "-"
+
+
+def parameter_name(path: tuple) -> str:
+    """An item's field as a person names it: ('stiffness_n_per_m',) → 'stiffness',
+    ('elements', 0, 'material', 'youngs_modulus_pa') → 'elements 1 material youngs modulus'."""
+    words = []
+    for p in path:
+        if isinstance(p, int):
+            words.append(str(p + 1))
+            continue
+        name = str(p)
+        for suffix, _ in _UNITS:
+            if name.endswith(suffix) and len(name) > len(suffix):
+                name = name[: -len(suffix)]
+                break
+        words.append(name.replace("_", " "))
+    return " ".join(words)
+
+
+def path_label(path: tuple) -> str:
+    """An editor box's label: the field's name and its unit ('stiffness [N/m]')."""
+    return f"{parameter_name(path)} [{unit_of(str(path[-1]))}]"
+
+
+def item_title(i: int, item: dict) -> str:
+    lab = item.get("label") or item.get("kind", "item")
+    return f"{i + 1}. {str(lab)[:40]} ({item.get('kind', '?')})"
+
+
+def item_name(i: int, item: dict) -> str:
+    """An item in a sentence: 'item 1 (viton 1)'."""
+    lab = str(item.get("label") or item.get("kind", "item"))[:40]
+    return f"item {i + 1} ({lab})"
+
+
+def numeric_fields(item: dict, prefix: tuple = ()) -> list[tuple[tuple, float]]:
+    """(path, value) of every number in an item's dict, nested ones included (not bools, not lists of numbers)."""
+    out: list[tuple[tuple, float]] = []
+    for k, v in item.items():
+        if isinstance(v, bool) or k in ("kind",):
+            continue
+        if isinstance(v, (int, float)) and math.isfinite(v):
+            out.append(((*prefix, k), v))
+        elif isinstance(v, dict):
+            out += numeric_fields(v, (*prefix, k))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            for i, x in enumerate(v):
+                out += numeric_fields(x, (*prefix, k, i))
+    return out
+
+
+def value_at(item: dict, path: tuple):
+    node = item
+    for p in path:
+        node = node[p]
+    return node
+
+
+def set_path(item: dict, path: tuple, value) -> dict:
+    new = copy.deepcopy(item)
+    node = new
+    for p in path[:-1]:
+        node = node[p]
+    node[path[-1]] = value
+    return new
 
 
 def paper_chain() -> vc.Chain:
@@ -115,6 +194,39 @@ class InstrumentInputs(Part):
         v = self.values() if values is None else values
         return loop_of(v)
 
+    def submit_item_value(self, position: int, path: tuple, value) -> bool:
+        """One number of one chain item, as typed: parsed here, the chain built by vis_core. A
+        refusal names the item, the parameter, the value and what is valid, and keeps the last
+        good chain. An integer field (a count) stays an integer."""
+        items = self.items()
+        try:
+            if not 0 <= position < len(items):
+                raise InputError("chain item", position + 1, f"an item from 1 to {len(items)}")
+            try:
+                old = value_at(items[position], path)
+            except (KeyError, IndexError, TypeError):
+                raise InputError(f"parameter of {item_name(position, items[position])}", parameter_name(path),
+                                 "one of the parameters the editor shows") from None
+            what = f"{parameter_name(path)} of {item_name(position, items[position])}"
+            unit = unit_of(str(path[-1]))
+            in_unit = f", in {unit}" if unit != "-" else ""
+            integer = isinstance(old, int) and not isinstance(old, bool)
+            x = coerce.real(what, value, ("an integer" if integer else "a number") + in_unit)
+            if not math.isfinite(x):
+                raise InputError(what, value, f"a finite number{in_unit}")  # '1e999', as typed, not 'inf'
+            new = int(x) if integer and x.is_integer() else x
+            items[position] = set_path(items[position], path, new)
+            data = json.loads(self.chain_text())
+            data["items"] = items
+            try:
+                vc.Chain.from_dict(data)
+            except vc.StackValueError as exc:
+                raise item_refusal(what, new, unit, str(path[-1]), exc) from None
+        except InputError as exc:
+            self.refuse(str(exc), fields=("chain_json",))
+            return False
+        return self.submit(chain_json=json.dumps(data))
+
     # -- checks ----------------------------------------------------------------------------------
     def check(self, clean: dict) -> None:
         if "chain_json" in clean and clean["chain_json"]:
@@ -150,6 +262,29 @@ def checked_chain_json(text: str) -> str:
     return json.dumps(chain.to_dict())
 
 
+def item_refusal(what: str, value, unit: str, field: str, exc: vc.StackValueError) -> InputError:
+    """vis_core's refusal of an edited item, in the words of the page: the item, its parameter,
+    the value typed and what vis_core accepts (or which of the item's quantities it would break)."""
+    valid = coerce.clip_text(str(exc.valid), 200)
+    if unit != "-" and unit not in valid:
+        valid += f", in {unit}"
+    parameter = str(exc.parameter)
+    if field.startswith(parameter) or parameter.startswith(field):
+        return InputError(what, value, valid)
+    shown = coerce.shown(value)
+    return InputError(what, value, valid, sentence=(
+        f"{what[0].upper()}{what[1:]} cannot be {shown}: with it, the item's {parameter.replace('_', ' ')} would be "
+        f"{coerce.shown(exc.value)}, and it takes {valid}."))
+
+
+def readable_chain_json(chain: vc.Chain) -> str:
+    """A chain's JSON with every number rounded to what its box shows (:func:`coerce.readable`):
+    a preset's derived values (√2 Hz from 'isolates above 2 Hz', a ring's 17.7 mg from its torus
+    volume) are loaded as 1.41 Hz and 1.77e-05 kg. The change, at most half a unit of the third
+    digit (0.5 %), is below what the sources state."""
+    return json.dumps(coerce.readable(chain.to_dict()))
+
+
 def loop_of(v: dict) -> vc.FeedbackLoop | None:
     """The loop the values describe (None with the feedback off)."""
     if not v["loop_on"]:
@@ -174,7 +309,7 @@ def preset_changes(preset_id: str) -> tuple[dict, dict]:
                  "crossover_hz": vc.feedback.DEFAULT_CROSSOVER_HZ}, {"head_f0_hz": vc.budget.PAPER_HEAD_F0_HZ})
     p = vc.chain_preset(preset_id)
     inst = p.instrument
-    changes: dict = {"preset": preset_id, "chain_json": json.dumps(inst.chain.to_dict()), "loop_on": inst.loop is not None}
+    changes: dict = {"preset": preset_id, "chain_json": readable_chain_json(inst.chain), "loop_on": inst.loop is not None}
     if inst.loop is not None:
         lp = inst.loop
         pi = lp.proportional_gain_v > 0
@@ -182,9 +317,10 @@ def preset_changes(preset_id: str) -> tuple[dict, dict]:
         zero = lp.integral_gain_v_per_s / (2 * math.pi * lp.proportional_gain_v) if pi else 3000.0
         if pi:  # FeedbackLoop.pi's crossover from its integrator part: f_c = f_i √(1 + (f_c/f_z)²)
             fc = fc / math.sqrt(max(1e-300, 1.0 - (fc / zero) ** 2)) if fc < zero else fc
-        changes |= {"controller": "PI" if pi else "integrator", "crossover_hz": fc, "zero_hz": zero,
-                    "piezo_hz": lp.piezo_resonance_hz, "piezo_q": lp.piezo_q, "preamp_hz": lp.preamp_bandwidth_hz,
-                    "delay_us": lp.delay_s * 1e6}
+        loop = {"crossover_hz": fc, "zero_hz": zero, "piezo_hz": lp.piezo_resonance_hz, "piezo_q": lp.piezo_q,
+                "preamp_hz": lp.preamp_bandwidth_hz, "delay_us": lp.delay_s * 1e6}
+        # derived (the PI crossover, the zero, µs from s): loaded as their boxes and the link show them
+        changes |= {"controller": "PI" if pi else "integrator", **coerce.readable(loop)}
     floor = {"head_f0_hz": inst.head_f0_hz, "head_q": inst.head_q}
     if p.floor in vc.FLOOR_CRITERIA:
         floor |= {"floor_source": "criterion", "criterion": p.floor}

@@ -23,7 +23,7 @@ import vis_core as vc
 from stm_vis_app import a11y, scheduler
 from stm_vis_app import help as helptext
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, refused_field
-from stm_vis_app.coerce import entry_text
+from stm_vis_app.coerce import READABLE_DIGITS, entry_text, round_sig
 from stm_vis_app.design import N_MAX, TABLE_COLUMNS
 from stm_vis_app.safety import safe
 from stm_vis_app.views.registry import View, register_view
@@ -67,18 +67,11 @@ def _exp(value, lo: float, hi: float) -> float:
     return float(np.clip(math.log10(value), lo, hi))
 
 
-#: Significant digits a slider's value is rounded to: what its label shows (``_LOG_FORMAT_JS``).
-#: One slider step (0.01 in log10) is 2.3 %, so 3 digits still tell every step apart.
-SLIDER_DIGITS = 3
+#: Significant digits a slider's value is rounded to: what its label shows (``_LOG_FORMAT_JS``);
+#: the app's one rule for the numbers it makes (stm_vis_app/coerce.py).
+SLIDER_DIGITS = READABLE_DIGITS
 #: Half a slider step in log10: a state value within it is the slider's own (rounded) value.
 HALF_STEP = 0.005
-
-
-def round_sig(x: float, digits: int = SLIDER_DIGITS) -> float:
-    """``x`` rounded to ``digits`` significant digits (10**0.3 → 2.0, not 1.9952623149688795)."""
-    if x == 0 or not math.isfinite(x):
-        return x
-    return float(f"{x:.{digits}g}")
 
 
 def slider_to_value(x: float) -> float:

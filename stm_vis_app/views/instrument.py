@@ -15,7 +15,6 @@ design are shown through ``html.escape``.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import warnings
@@ -29,8 +28,8 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import a11y
-from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
-from stm_vis_app.coerce import InputError
+from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, refused_field
+from stm_vis_app.coerce import InputError, entry_text, round_sig
 from stm_vis_app.floor_inputs import FloorInputs, floor_of
 from stm_vis_app.instrument_inputs import (
     MAX_PAGE_ITEMS,
@@ -38,10 +37,15 @@ from stm_vis_app.instrument_inputs import (
     SCAN_POINTS,
     InstrumentInputs,
     chain_of,
+    item_title,
     loop_of,
+    numeric_fields,
     paper_chain_json,
+    path_label,
     preset_changes,
     scan_value,
+    set_path,
+    value_at,
 )
 from stm_vis_app.safety import safe
 from stm_vis_app.views.budget import CSS, cards_html, esc, fmt_hz, fmt_len, label
@@ -55,9 +59,6 @@ LOOP_F = np.geomspace(1.0, 1e5, 600)  # [Hz] the loop's Bode grid
 #: Fields of an item shown for editing, at most this many (the rest stay as they are).
 MAX_EDIT_FIELDS = 14
 
-#: Units of an item's fields, from their names' suffixes (vis_core's to_dict names carry them).
-_UNITS = (("_n_per_m", "N/m"), ("_ns_per_m", "N·s/m"), ("_s_per_m", "S/m"), ("_kg_m3", "kg/m³"), ("_m2", "m²"),
-          ("_hz", "Hz"), ("_kg", "kg"), ("_pa", "Pa"), ("_n", "N"), ("_t", "T"), ("_s", "s"), ("_m", "m"))
 #: What "add" puts into the chain (each is then edited in place).
 TEMPLATES = {
     "pneumatic legs (f_n, Q)": lambda: vc.PneumaticIsolator(1.5, 10.0, label="air legs"),
@@ -69,51 +70,6 @@ TEMPLATES = {
     "plate (material, size)": lambda: vc.Plate("stainless_304", 0.005, 0.05, label="plate"),
     "granite block": lambda: vc.Plate("granite_black", 0.1, 0.6, 0.45, label="granite table"),
 }
-
-
-def unit_of(name: str) -> str:
-    for suffix, unit in _UNITS:
-        if name.endswith(suffix):
-            return unit
-    return "-"
-
-
-def numeric_fields(item: dict, prefix: tuple = ()) -> list[tuple[tuple, float]]:
-    """(path, value) of every number in an item's dict, nested ones included (not bools, not lists of numbers)."""
-    out: list[tuple[tuple, float]] = []
-    for k, v in item.items():
-        if isinstance(v, bool) or k in ("kind",):
-            continue
-        if isinstance(v, (int, float)) and math.isfinite(v):
-            out.append(((*prefix, k), float(v)))
-        elif isinstance(v, dict):
-            out += numeric_fields(v, (*prefix, k))
-        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-            for i, x in enumerate(v):
-                out += numeric_fields(x, (*prefix, k, i))
-    return out
-
-
-def set_path(item: dict, path: tuple, value) -> dict:
-    new = copy.deepcopy(item)
-    node = new
-    for p in path[:-1]:
-        node = node[p]
-    node[path[-1]] = value
-    return new
-
-
-def path_label(path: tuple) -> str:
-    name = str(path[-1])
-    unit = unit_of(name)
-    where = ".".join(str(p) for p in path[:-1])
-    text = f"{where}.{name}" if where else name
-    return f"{text} [{unit}]"
-
-
-def item_title(i: int, item: dict) -> str:
-    lab = item.get("label") or item.get("kind", "item")
-    return f"{i + 1}. {str(lab)[:40]} ({item.get('kind', '?')})"
 
 
 # --------------------------------------------------------------------------------------------
@@ -167,8 +123,8 @@ class InstrumentInputsView(View):
         self.bindings.append(entry_binding(self.scan_span, s, "scan_span"))
         self.scan_btn.on_click(safe(s, lambda e: self._scan(), "starting the search"))
         self.field_widgets: list = []
+        self.field_bindings: list[Binding] = []
         self._editor_key: tuple | None = None
-        self._syncing = False
         self.preset.param.watch(safe(s, self._on_preset, "loading the preset"), "value")
         self.items.param.watch(safe(s, lambda e: self._build_editor(), "showing the item"), "value")
         self.up.on_click(safe(s, lambda e: self._move(-1), "moving the item"))
@@ -198,6 +154,8 @@ class InstrumentInputsView(View):
         self._build_editor()
 
     def _build_editor(self) -> None:
+        """The selected item's numbers as text entries, each bound to that number in the chain
+        (InstrumentInputs.submit_item_value parses and checks what is typed)."""
         items = self.part.items()
         i = self._selected()
         if not 0 <= i < len(items):
@@ -205,39 +163,37 @@ class InstrumentInputsView(View):
         item = items[i]
         fields = numeric_fields(item)[:MAX_EDIT_FIELDS]
         key = (i, item.get("kind"), tuple(path for path, _ in fields))
-        if key == self._editor_key:  # the same item: show its values (a refused edit gets its last good value back)
-            self._syncing = True
-            try:
-                for wd, (_, value) in zip(self.field_widgets, fields):
-                    if wd.value != value:
-                        wd.value = value
-            finally:
-                self._syncing = False
+        if key == self._editor_key:  # the same item: show its values (a refused edit keeps what was typed)
+            for b in self.field_bindings:
+                b.sync()
             return
-        for wd in self.field_widgets:
-            wd.param.unwatch(wd._stm_watcher)
-        self.field_widgets = []
+        close_all(self.field_bindings)
+        self.field_widgets, self.field_bindings = [], []
         for path, value in fields:
-            wd = pn.widgets.FloatInput(label=path_label(path), value=value, sizing_mode="stretch_width", margin=(1, 8),
-                                       css_classes=["ctl-chain-field", "ctl-chain-field-" + "-".join(map(str, path))])
-            wd._stm_watcher = wd.param.watch(safe(self.part, lambda e, p=path, k=i: self._edit(k, p, e.new), "that edit"),
-                                             "value")
+            wd = number_entry(value, label=path_label(path), sizing_mode="stretch_width", margin=(1, 8),
+                              css_classes=["ctl-chain-field", "ctl-chain-field-" + "-".join(map(str, path))])
             self.field_widgets.append(wd)
+            self.field_bindings.append(Binding(
+                wd, lambda text, p=path, k=i: self._edit(k, p, text), lambda p=path, k=i: self._value(k, p),
+                from_state=entry_text, report=self.part, what="that edit", refused=refused_field(self.part, "chain_json")))
         self._editor_key = key
         self.scan_field.options = {path_label(path): json.dumps(list(path)) for path, _ in fields}
         head = pn.pane.HTML(f"<div class='ftt note'>{esc(item_title(i, item))}: {esc(str(item.get('source', ''))[:200])}</div>",
                             margin=(2, 8), sizing_mode="stretch_width")
         self.editor.objects = [head, *self.field_widgets]
 
-    def _edit(self, i: int, path: tuple, value) -> None:
-        if self._syncing:
-            return
-        items = self.part.items()
-        if value is None or not 0 <= i < len(items):
+    def _value(self, i: int, path: tuple):
+        """The number at ``path`` of item ``i`` as the state holds it (None once it is gone)."""
+        try:
+            return value_at(self.part.items()[i], path)
+        except (IndexError, KeyError, TypeError):
+            return None
+
+    def _edit(self, i: int, path: tuple, text) -> bool:
+        ok = self.part.submit_item_value(i, path, text)
+        if ok:
             self._render_items(select=i)
-            return
-        items[i] = set_path(items[i], path, value)
-        self._submit_items(items, i)
+        return ok
 
     def _scan(self) -> None:
         if self.scan_field.value is None:
@@ -288,6 +244,8 @@ class InstrumentInputsView(View):
         titles = [item_title(i, x) for i, x in enumerate(self.part.items())]
         if list(self.items.options) != titles:
             self._render_items(select=self._selected())
+        else:
+            self._build_editor()  # the same item: its boxes show the state (an undo, a loaded design)
         for k, wd in self.loop_inputs.items():
             wd.disabled = not self.part.loop_on or (k == "zero_hz" and self.part.controller != "PI")
 
@@ -303,6 +261,7 @@ class InstrumentInputsView(View):
 
     def close(self) -> None:
         close_all(self.bindings)
+        close_all(self.field_bindings)
         self.part.param.unwatch(self._watcher)
 
 
@@ -671,7 +630,8 @@ class InstrumentScanView(View):
             return
         items = part.items()
         path = tuple(json.loads(part.scan_path))
-        items[part.scan_position] = set_path(items[part.scan_position], path, float(r.values[r.best]))
+        # the best point of a geometric grid (16 digits) as its box will show it: 3 significant digits
+        items[part.scan_position] = set_path(items[part.scan_position], path, round_sig(float(r.values[r.best])))
         data = json.loads(part.chain_text())
         data["items"] = items
         part.submit(chain_json=json.dumps(data))

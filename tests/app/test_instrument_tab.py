@@ -93,7 +93,13 @@ def test_presets_load_chain_loop_and_head(tab):
         iv.preset.value = pid
         p = vc.chain_preset(pid)
         f = np.geomspace(0.5, 2e4, 40)
-        np.testing.assert_array_equal(tab.state.instrument.chain().transmissibility(f), p.chain.transmissibility(f))
+        # the preset's chain with every number at 3 significant digits, what the editor's boxes show
+        # (√2 Hz is loaded as 1.41 Hz): rounded here by the format itself, not by the app's helper
+        rounded = vc.Chain.from_dict(_rounded(p.chain.to_dict()))
+        np.testing.assert_array_equal(tab.state.instrument.chain().transmissibility(f), rounded.transmissibility(f))
+        for (path, ours), (_, theirs) in zip(_numbers(tab.state.instrument.chain().to_dict()), _numbers(p.chain.to_dict())):
+            # half a unit of the third digit: at most 0.5 % from the source's value
+            assert abs(ours - theirs) <= 5e-3 * abs(theirs), (pid, path)
         assert tab.state.floor.head_f0_hz == p.instrument.head_f0_hz
         assert (tab.state.instrument.loop() is None) == (p.instrument.loop is None)
         if p.instrument.loop is not None:
@@ -102,13 +108,31 @@ def test_presets_load_chain_loop_and_head(tab):
         assert len(iv.items.options) == len(p.chain.to_dict()["items"])
 
 
+def _rounded(data):
+    if isinstance(data, dict):
+        return {k: _rounded(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_rounded(v) for v in data]
+    return float(f"{data:.3g}") if isinstance(data, float) else data
+
+
+def _numbers(data, path=()):
+    if isinstance(data, dict):
+        return [x for k, v in data.items() for x in _numbers(v, (*path, k))]
+    if isinstance(data, list):
+        return [x for i, v in enumerate(data) for x in _numbers(v, (*path, i))]
+    return [(path, float(data))] if isinstance(data, (int, float)) and not isinstance(data, bool) else []
+
+
 def test_edit_add_move_remove(tab):
     iv, s = tab.views["instrument-inputs"], tab.state.instrument
     iv.items.value = 0
-    field = next(w for w in iv.field_widgets if w.label.startswith("stiffness_n_per_m"))
+    field = next(w for w in iv.field_widgets if w.label.startswith("stiffness [N/m]"))
     assert "[N/m]" in field.label
-    field.value = 5e4
+    assert field.value == "81200"
+    field.value = "5e4"  # a text box: the state parses what was typed
     assert s.items()[0]["stiffness_n_per_m"] == 5e4 and s.chain().nodes[0].element.stiffness == 5e4
+    assert field.value == "50000" and not s.error
     n = len(s.items())
     iv.kind.value = "pneumatic legs (f_n, Q)"
     iv.items.value = 0
@@ -126,10 +150,14 @@ def test_bad_edits_are_refused_and_keep_the_last_good_chain(tab):
     iv, s = tab.views["instrument-inputs"], tab.state.instrument
     before = s.chain_text()
     iv.items.value = 0
-    field = next(w for w in iv.field_widgets if w.label.startswith("stiffness_n_per_m"))
-    field.value = -5.0
-    assert s.chain_text() == before and "stiffness" in s.error and iv.message.text
-    assert field.value == 8.12e4  # the editor shows the last good value again
+    field = next(w for w in iv.field_widgets if w.label.startswith("stiffness [N/m]"))
+    field.value = "-5"
+    assert s.chain_text() == before and iv.message.text
+    assert s.error == "stiffness of item 1 (viton 1) cannot be -5: it takes a number > 0, in N/m."
+    # the box keeps what was typed, marked, while the refusal stands (as every entry of the page)
+    assert field.value == "-5" and "entry-refused" in field.css_classes
+    field.value = "81200"  # the good value again: the mark and the message go, the chain is the same
+    assert s.chain_text() == before and not s.error and "entry-refused" not in field.css_classes
     iv.items.value = 1  # a mass first: the chain would stand on a mass
     iv.up.clicks += 1
     assert s.chain_text() == before and "items[0]" in s.error
