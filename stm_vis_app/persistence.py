@@ -1,9 +1,10 @@
 """Links and design files: everything a colleague needs to see the same page.
 
 * **Links** (:func:`query_of`, :func:`apply_query`): every part's fields that differ from their
-  defaults, under each field's ``url`` key (stm_vis_app/parts.py). Numbers are written with
-  Python's shortest round-trip ``repr``, lists as comma-separated numbers, pins compactly
-  (stm_vis_app/pins.py). Reading goes through each part's own coercion (the same rules as a
+  defaults, under each field's ``url`` key (stm_vis_app/parts.py). Numbers are written as
+  their boxes show them (:func:`stm_vis_app.coerce.entry_text`: exact, no trailing ".0"), lists
+  as comma-separated numbers, pins compactly (stm_vis_app/pins.py). Reading goes through each
+  part's own coercion (the same rules as a
   widget); a bad value is reported and the good ones are kept. Missing keys mean defaults.
   A query over :data:`MAX_QUERY_CHARS` is refused unread.
 * **Design files** (:func:`to_json`, :func:`load_json`): version 2 holds every part's fields, the
@@ -82,8 +83,8 @@ def link_file_bytes(token: str) -> bytes:
 def _url_text(value) -> str:
     if isinstance(value, bool):
         return "1" if value else "0"
-    if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else str(value)
+    if isinstance(value, float):  # as its box shows it ('81200', not '81200.0'), which reads back exactly
+        return coerce.entry_text(value) if math.isfinite(value) else str(value)
     if isinstance(value, (list, tuple)):
         return ",".join(_url_text(v) for v in value)
     return str(value)

@@ -20,7 +20,7 @@ from bokeh.models import ColumnDataSource, Span
 from bokeh.plotting import figure
 
 import vis_core as vc
-from stm_vis_app import a11y
+from stm_vis_app import a11y, coerce
 from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
 from stm_vis_app.safety import safe
@@ -166,8 +166,11 @@ class MeasuredView(View):
             return False
         s = fit.to_stack()
         d = self.state.design
-        return d.submit(mode="per stage", n=s.n, masses=list(map(float, s.masses)), stiffnesses=list(map(float, s.stiffnesses)),
-                        dampings=list(map(float, s.dampings)), loss_factors=list(map(float, s.loss_factors)))
+        # the fitted numbers as the table and the link show them: 3 significant digits, inside their
+        # standard errors (the masses are the design's own, kept as they were)
+        return d.submit(mode="per stage", n=s.n, masses=list(map(float, s.masses)), **coerce.readable(dict(
+            stiffnesses=list(map(float, s.stiffnesses)), dampings=list(map(float, s.dampings)),
+            loss_factors=list(map(float, s.loss_factors)))))
 
     def draw(self, r: dict) -> None:
         for b in self.bindings:

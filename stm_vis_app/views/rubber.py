@@ -22,7 +22,7 @@ import panel as pn
 from bokeh.models import ColumnDataSource, Label
 from bokeh.plotting import figure
 
-from stm_vis_app import a11y
+from stm_vis_app import a11y, coerce
 from stm_vis_app import measurement_files as mf
 from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.rubber_inputs import FROM_HEADER, RubberInputs
@@ -39,6 +39,9 @@ def use_in_design(state) -> bool:
         state.rubber.refuse("Upload a force–deflection or ring-down file first.")
         return False
     d = state.design
+    # a fit's 16 digits, as their boxes and the link will show them (3 significant digits, well
+    # inside the fit's standard error)
+    m = coerce.readable({k: m[k] for k in ("stiffness", "damping", "loss_factor")})
     changes = dict(stiffness=m["stiffness"], damping=m["damping"], loss_factor=m["loss_factor"])
     if d.mode == "per stage":
         n = d.n

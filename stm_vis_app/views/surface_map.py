@@ -22,6 +22,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import results
+from stm_vis_app.coerce import round_sig
 from stm_vis_app.encoding import NAN_CODE, TOP_CODE, encode
 from stm_vis_app.view_settings import SURFACE_NF, SURFACE_NK, log_grid
 from stm_vis_app.views.registry import View, register_view
@@ -142,7 +143,8 @@ class MapView(View):
 
     def tap(self, event) -> None:
         if event.y is not None and math.isfinite(event.y):
-            self.state.view.submit(k_selected=min(max(float(event.y), 1.0), 1e6))
+            # the K under the pointer, to what the link and the label can show (3 significant digits)
+            self.state.view.submit(k_selected=round_sig(min(max(float(event.y), 1.0), 1e6)))
 
     def draw(self, result) -> None:
         inp, db, ridge = result
