@@ -227,6 +227,14 @@ class InstrumentInputs(Part):
             return False
         return self.submit(chain_json=json.dumps(data))
 
+    def submit_partial(self, changes: dict) -> list[str]:
+        """A link: it names the preset but cannot hold a chain (up to 200 000 characters), so a
+        link's preset brings its own chain, as choosing it on the page does."""
+        preset = changes.get("preset")
+        if "chain_json" not in changes and preset in PRESETS and preset != self.preset:
+            changes = {**changes, "chain_json": preset_changes(preset)[0]["chain_json"]}
+        return super().submit_partial(changes)
+
     # -- checks ----------------------------------------------------------------------------------
     def check(self, clean: dict) -> None:
         if "chain_json" in clean and clean["chain_json"]:

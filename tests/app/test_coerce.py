@@ -1,6 +1,7 @@
 """Every user string is bounded before it is parsed, shown or logged."""
 
 import logging
+import math
 import re
 import time
 
@@ -83,3 +84,53 @@ def test_log_records_are_truncated(caplog):
         logger.debug("not logged")
     finally:
         root.removeHandler(handler)
+
+
+# -- numbers the page makes: 3 significant digits ------------------------------------------------
+
+@pytest.mark.parametrize("x, rounded", [
+    (10 ** 0.3, 2.0),  # a slider's position 0.3 → 1.9952623149688795 → 2
+    (2 ** 0.5, 1.41),  # a preset's √2 Hz
+    (1.7742957942003377e-05, 1.77e-05),  # a viton ring's mass from its torus volume
+    (0.5011872336272722, 0.501),  # the frequency slider's 10**-0.3
+    (81199.44575333172, 81200.0), (-3.14159, -3.14), (999.6, 1000.0),
+    (0.0, 0.0), (math.inf, math.inf),
+])
+def test_round_sig(x, rounded):
+    assert coerce.round_sig(x) == rounded
+
+
+def test_round_sig_nan_stays_nan():
+    assert math.isnan(coerce.round_sig(math.nan))
+
+
+def test_readable_rounds_every_float_of_a_nested_value_and_nothing_else():
+    data = {"a": 1.4142135623730951, "count": 3, "on": True, "label": "x", "items": [{"k": 81199.4}, 0.026], "none": None}
+    assert coerce.readable(data) == {"a": 1.41, "count": 3, "on": True, "label": "x", "items": [{"k": 81200.0}, 0.026],
+                                     "none": None}
+    assert isinstance(coerce.readable(data)["count"], int) and coerce.readable((1.23456,)) == (1.23,)
+
+
+@pytest.mark.parametrize("text, n", [("81200", 3), ("0.026", 2), ("1.77e-05", 3), ("1.4142135623730951", 17),
+                                     ("0.5011872336272722", 16), ("1.50", 3), ("-5", 1), ("\u22125", 1), ("0", 1),
+                                     ("abc", 0), ("", 0), ("4, 6", 0)])
+def test_significant_digits(text, n):
+    assert coerce.significant_digits(text) == n
+
+
+def test_entry_text_reads_back_exactly():
+    for x in (81200.0, 0.026, 1.77e-05, 1.4142135623730951, 6.89e10, -120.0, 3):
+        assert float(coerce.entry_text(x)) == x
+    assert coerce.entry_text(81200.0) == "81200" and coerce.entry_text(None) == ""
+
+
+def test_real_reads_text_and_numbers_and_names_what_is_no_number():
+    assert coerce.real("K", " 5e4 ", "a number") == 5e4 and coerce.real("K", "\u22123", "a number") == -3.0
+    assert coerce.real("K", 2, "a number") == 2.0 and math.isinf(coerce.real("K", "1e999", "a number"))
+    for bad in ("abc", "", None, True, [1.0], "x" * 5000):
+        with pytest.raises(InputError) as e:
+            coerce.real("K", bad, "a number")
+        assert str(e.value).startswith("K cannot be") and len(str(e.value)) < 200
+    # a number out of range is quoted as the number read: -3, not '-3'
+    with pytest.raises(InputError, match=r"^K cannot be -3: it takes a number from 1 to 10\.$"):
+        coerce.number("K", "-3", 1, 10)

@@ -15,7 +15,7 @@ import pytest
 
 import vis_core as vc
 from stm_vis_app import persistence
-from stm_vis_app.instrument_inputs import MAX_PAGE_ITEMS, paper_chain
+from stm_vis_app.instrument_inputs import MAX_PAGE_ITEMS, InstrumentInputs, paper_chain
 from stm_vis_app.page import Page
 
 # data-* attributes carry 6 significant digits
@@ -237,3 +237,36 @@ def test_a_search_of_something_that_is_gone_says_so(tab):
     drawn = tab.views["instrument-scan"].drawn
     assert s.items()[11]["kind"] == "spring_damper"  # position 11 is now the top ring: it has no mass_kg
     assert drawn.best is None and "no longer in the chain" in drawn.note
+
+
+@pytest.mark.parametrize("position, path, typed, message", [
+    (0, ("stiffness_n_per_m",), "abc", "stiffness of item 1 (viton 1) cannot be 'abc': it takes a number, in N/m."),
+    (0, ("stiffness_n_per_m",), "-5", "stiffness of item 1 (viton 1) cannot be -5: it takes a number > 0, in N/m."),
+    (0, ("stiffness_n_per_m",), "1e300",
+     "stiffness of item 1 (viton 1) cannot be 1e+300: it takes values > 0 and ≤ 1e+12 N/m."),
+    (0, ("stiffness_n_per_m",), "1e999", "stiffness of item 1 (viton 1) cannot be '1e999': it takes a finite number, in N/m."),
+    (0, ("stiffness_n_per_m",), "x" * 5000, "stiffness of item 1 (viton 1) cannot be a text of 5000 characters"),
+    (0, ("damping_ns_per_m",), "-1", "damping of item 1 (viton 1) cannot be -1: it takes a number ≥ 0, in N·s/m."),
+    (1, ("mass_kg",), "0", "mass of item 2 (plate 1) cannot be 0"),
+    (0, ("no_such_field",), "1", "parameter of item 1 (viton 1) cannot be 'no such field'"),
+    (99, ("mass_kg",), "1", "chain item cannot be 100: it takes an item from 1 to 12."),
+])
+def test_a_typed_chain_value_is_parsed_and_refused_by_name(tab, position, path, typed, message):
+    s = tab.state.instrument
+    before = s.chain_text()
+    assert not s.submit_item_value(position, path, typed)
+    assert message in s.error and s.chain_text() == before and len(s.error) < 400
+
+
+def test_a_count_stays_an_integer_and_a_fraction_is_refused():
+    s = InstrumentInputs()
+    items = json.loads(s.chain_text())["items"]
+    items.insert(1, vc.ElastomerPad(5e6, thickness_m=0.003, length_m=0.01, count=3, label="pad").to_dict())
+    assert s.submit(chain_json=json.dumps({"items": items}))
+    assert s.submit_item_value(1, ("count",), "4.0") and s.items()[1]["count"] == 4 and isinstance(s.items()[1]["count"], int)
+    assert not s.submit_item_value(1, ("count",), "2.5")
+    assert s.error == "count of item 2 (pad) cannot be 2.5: it takes an integer ≥ 1." and s.items()[1]["count"] == 4
+    # nested numbers are named by their path, and vis_core's cross-checks by what they break
+    assert s.submit_item_value(1, ("modulus", "storage_pa"), "4e6") and s.items()[1]["modulus"]["storage_pa"] == 4e6
+    assert not s.submit_item_value(1, ("thickness_m",), "1")
+    assert s.error.startswith("thickness of item 2 (pad) cannot be 1: ")

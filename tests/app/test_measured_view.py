@@ -67,8 +67,10 @@ def test_the_fitted_values_go_into_the_design(tab, measured_csv):
     assert part.load_file(measured_csv, "stack.csv", "csv")
     assert v.use_fit()
     s, f = p.state.design.stack, v._fit.to_stack()
-    np.testing.assert_array_equal(s.stiffnesses, f.stiffnesses)
-    np.testing.assert_array_equal(s.loss_factors, f.loss_factors)
+    # the fit to 3 significant digits, what the per-stage table then shows (half a unit of the
+    # third digit: 0.5 %); the masses are the design's own
+    np.testing.assert_array_equal(s.stiffnesses, [float(f"{k:.3g}") for k in f.stiffnesses])
+    np.testing.assert_array_equal(s.loss_factors, [float(f"{e:.3g}") for e in f.loss_factors])
     np.testing.assert_array_equal(s.masses, TRUE.masses)
 
 

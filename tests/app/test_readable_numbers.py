@@ -83,7 +83,7 @@ def page():
     p.close()
 
 
-def assert_readable_and_link_round_trips(page, what: str) -> None:
+def assert_readable_and_link_round_trips(page, what: str, *, preset_chain: bool = True) -> None:
     assert not long_numbers(page), (what, long_numbers(page))
     assert not long_in_link(page), (what, long_in_link(page))
     other = Page()
@@ -93,12 +93,14 @@ def assert_readable_and_link_round_trips(page, what: str) -> None:
         said = persistence.apply_query(other.state, persistence.query_of(page.state))
         assert [m for m in said if "too large for a link" not in m] == [], what  # a file too large is named only
         for key, part in page.state.parts.items():
-            if key in ("instrument",):  # the chain itself travels in design files, not links
-                continue
             ours, theirs = part.values(), other.state.parts[key].values()
             for name, field in type(part).FIELDS.items():
                 if field.url is not None:
                     assert theirs[name] == ours[name], (what, key, name)
+        # a link names the instrument preset and its chain comes with it; an edited chain is too
+        # long for a link (design files carry it)
+        if preset_chain:
+            assert other.state.instrument.chain_text() == page.state.instrument.chain_text(), what
         assert not long_numbers(other), (what, long_numbers(other))
     finally:
         other.close()
@@ -156,7 +158,7 @@ def test_the_instrument_search_best_value(page):
     # the best point, rounded to what its box shows: half a unit of the third digit at most
     assert abs(k - r.values[r.best]) <= 5e-3 * r.values[r.best] and digits(repr(k)) <= DIGITS
     assert iv.field_widgets[0].value == coerce.entry_text(k)
-    assert_readable_and_link_round_trips(page, "instrument search")
+    assert_readable_and_link_round_trips(page, "instrument search", preset_chain=False)
 
 
 def ringdown_csv(k=8.12e4, c=3.5, m=0.1) -> bytes:

@@ -342,11 +342,14 @@ def test_ringdown_gives_c_and_eta_and_use_in_design(page):
     body, *_ = load_csv()
     r.load_file(body, "ring.csv")
     assert use_in_design(page.state)
-    assert design.stiffness == pytest.approx(r.stiffness_fit.stiffness, rel=1e-12)
-    assert design.damping == pytest.approx(fit.damping, rel=1e-12) and design.loss_factor == 0.0
+    # the fit to 3 significant digits, what the sidebar's boxes then show: within half a unit of
+    # the third digit (0.5 %)
+    assert design.stiffness == pytest.approx(r.stiffness_fit.stiffness, rel=5e-3) and design.stiffness == float(
+        f"{r.stiffness_fit.stiffness:.3g}")
+    assert design.damping == pytest.approx(fit.damping, rel=5e-3) and design.loss_factor == 0.0
     v.damping_model.value = "hysteretic"
     assert use_in_design(page.state)
-    assert design.damping == 0.0 and design.loss_factor == pytest.approx(fit.loss_factor, rel=1e-12)
+    assert design.damping == 0.0 and design.loss_factor == float(f"{fit.loss_factor:.3g}")
 
 
 @pytest.mark.parametrize(

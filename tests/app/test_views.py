@@ -120,15 +120,15 @@ def test_pinned_design_is_overlaid(page):
 def test_tapping_the_map_shows_that_k_in_the_bode_view(page):
     m = page.views["map"]
     m.map._trigger_event(Tap(model=m.map, x=10.0, y=1234.5))  # what Bokeh does with the browser's tap
-    assert page.state.view.k_selected == 1234.5
+    assert page.state.view.k_selected == 1230.0  # the pointer's K to 3 significant digits, as the link writes it
     bode = page.views["bode"]
     line = [r for r in bode.mag_lines if r.visible][-1]
-    assert line.name.startswith("K = 1234")
+    assert line.name.startswith("K = 1230")
     i = bode.mag_lines.index(line)
     f = exact_grid(page)
-    expected = vc.transmissibility_db(vc.Stack.uniform(6, 0.03, 1234.5, 5.0), f)
+    expected = vc.transmissibility_db(vc.Stack.uniform(6, 0.03, 1230.0, 5.0), f)
     np.testing.assert_allclose(bode.sources[i].data["db"], expected, rtol=F32_RTOL, atol=DB_ATOL)
-    assert m.k_span.visible and m.k_span.location == 1234.5
+    assert m.k_span.visible and m.k_span.location == 1230.0
     page.views["controls"].clear_k.clicks += 1
     assert page.state.view.k_selected is None and not m.k_span.visible
 

@@ -1,6 +1,6 @@
 """The whole-instrument tab in a real browser: it draws, a preset sets chain and loop, an edit of
-an element is drawn, an unstable loop is refused with the margin named and the last good design
-kept, and the page looks like the committed reference image.
+an element is drawn, an unstable loop and bad chain entries are refused with what is wrong named
+and the last good design kept, and the page looks like the committed reference image.
 
 Waiting: the status element's data-instrument counts what the tab's budget view has drawn
 (as data-budget does for the budget tab); data-errors counts refused inputs.
@@ -19,6 +19,7 @@ import pytest
 import vis_core as vc
 from stm_vis_testkit import browser as bh
 
+from .test_browser_errors import refused_mark, type_keys
 from .test_floor_to_tip import FTT, ftt_status, text_of, wait_ftt
 
 pytestmark = pytest.mark.browser
@@ -145,3 +146,61 @@ def test_screenshot_matches_reference(tab):
         pytest.fail(f"{diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name} "
                     f"(size match: {diff.size_matches}); kept test-artifacts/screenshot-instrument.*.png", pytrace=False)
     assert ftt_status(page)["tab"] == "instrument" and FTT
+
+
+def chain_fields(page) -> dict[str, str]:
+    """{box css class: its text} of the chain editor's boxes."""
+    return page.locator(".ctl-chain-field").evaluate_all(
+        "(els) => Object.fromEntries(els.map((el) => [[...el.classList].find((c) => c.startsWith('ctl-chain-field-')),"
+        " el.querySelector('input') ? el.querySelector('input').value : null]))")
+
+
+def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):
+    """A preset's derived values read as 3 digits (√2 Hz as 1.41); text, a negative or huge stiffness
+    and a fraction where a count is due are refused with a message naming the item, the parameter,
+    the value and what is valid, the box keeps what was typed, and the drawn design stays."""
+    page = tab.page
+    choose_preset(tab, "oliva1998")
+    page.locator(".ctl-chain-items select").first.select_option(index=0)
+    wait_ftt(page, "d.busy === 'false'")
+    assert chain_fields(page)["ctl-chain-field-natural_frequency_hz"] == "1.41"  # not 1.4142135623730951
+    for i in range(len(page.locator(".ctl-chain-items select option").all_inner_texts())):
+        page.locator(".ctl-chain-items select").first.select_option(index=i)
+        wait_ftt(page, "d.busy === 'false'")
+        for css, text in chain_fields(page).items():
+            mantissa = text.lower().split("e")[0].replace(".", "").replace("-", "").strip("0")
+            assert len(mantissa) <= 3, (i, css, text)  # at most 3 significant digits
+    page.locator(".ctl-chain-items select").first.select_option(index=2)  # the bottom viton ring
+    wait_ftt(page, "d.busy === 'false'")
+    title = page.locator(".ctl-chain-items select option").nth(2).inner_text()
+    label = title.split(". ", 1)[1].rsplit(" (", 1)[0]
+    box = "ctl-chain-field-stiffness_n_per_m"
+    good = bh.entry_value(page, box)
+    before = (tab.status()["revision"], verdict(page))
+    for typed, words in (("abc", "cannot be 'abc': it takes a number, in N/m."),
+                         ("-5", "cannot be -5: it takes a number > 0, in N/m."),
+                         ("1e300", "cannot be 1e+300: it takes values > 0 and ≤ 1e+12 N/m.")):
+        tab.refuse(lambda: type_keys(page, box, typed))
+        msg = text_of(page, ".msg-instrument")
+        assert f"stiffness of item 3 ({label}) {words}" in msg, msg
+        assert bh.entry_value(page, box) == typed and refused_mark(page, box)  # kept, marked
+        assert (tab.status()["revision"], verdict(page)) == before  # the last good design stays drawn
+    bh.fill_entry(page, box, good)  # the good value again: the mark and the message go
+    for _ in range(200):
+        if not refused_mark(page, box):
+            break
+        page.wait_for_timeout(100)
+    assert not refused_mark(page, box) and "cannot be" not in text_of(page, ".msg-instrument")
+    # a count takes an integer: add an elastomer pad (3 pads) above the ring and type 2.5
+    bh.select_option(page, "ctl-chain-kind", "elastomer pad (geometry)")
+    tab.change(lambda: page.locator(".btn-chain-add button").first.click())
+    wait_drawn(page)
+    assert chain_fields(page)["ctl-chain-field-count"] == "3"
+    before = (tab.status()["revision"], verdict(page))
+    tab.refuse(lambda: type_keys(page, "ctl-chain-field-count", "2.5"))
+    assert "count of item 4 (pad) cannot be 2.5: it takes an integer ≥ 1." in text_of(page, ".msg-instrument")
+    assert bh.entry_value(page, "ctl-chain-field-count") == "2.5" and refused_mark(page, "ctl-chain-field-count")
+    assert (tab.status()["revision"], verdict(page)) == before
+    bh.settle_for_screenshot(page)
+    bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+    page.locator(".instrument-inputs").first.screenshot(path=str(bh.ARTIFACTS_DIR / "instrument-chain-refused.png"))
