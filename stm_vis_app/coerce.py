@@ -130,15 +130,21 @@ def significant_digits(text: str) -> int:
 
 
 def entry_text(x) -> str:
-    """A number as an entry box shows it: exact and short ('81200', '0.026', '1e-05'; '' for None)."""
+    """A number as an entry box shows it: exact and short ('81200', '0.026', '1e-05', '6.89e10';
+    '' for None)."""
     if x is None:
         return ""
     if isinstance(x, numbers.Integral) and not isinstance(x, (bool, np.bool_)):
         return str(int(x))
     x = float(x)
-    if x.is_integer() and abs(x) < 1e15:
+    if x.is_integer() and abs(x) < 1e7:
         return str(int(x))
-    return repr(x)  # the shortest text that reads back as the same float
+    # the shortest text that reads back as the same float, its exponent short: a modulus of
+    # 68900000000 Pa reads 6.89e10 (as the page writes bounds, coerce.fmt), 1.77e-05 stays
+    text = repr(x)
+    if x.is_integer() and "e" not in text:
+        text = np.format_float_scientific(x, unique=True, trim="-")
+    return text.replace("e+0", "e").replace("e+", "e")
 
 
 def is_real(x) -> bool:

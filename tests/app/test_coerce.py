@@ -122,6 +122,8 @@ def test_entry_text_reads_back_exactly():
     for x in (81200.0, 0.026, 1.77e-05, 1.4142135623730951, 6.89e10, -120.0, 3):
         assert float(coerce.entry_text(x)) == x
     assert coerce.entry_text(81200.0) == "81200" and coerce.entry_text(None) == ""
+    # large whole numbers with a short exponent, as the page writes its bounds (1e7 and up)
+    assert [coerce.entry_text(x) for x in (5e6, 1e7, 6.89e10, -1e8)] == ["5000000", "1e7", "6.89e10", "-1e8"]
 
 
 def test_real_reads_text_and_numbers_and_names_what_is_no_number():

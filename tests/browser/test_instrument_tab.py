@@ -152,7 +152,7 @@ def chain_fields(page) -> dict[str, str]:
     """{box css class: its text} of the chain editor's boxes."""
     return page.locator(".ctl-chain-field").evaluate_all(
         "(els) => Object.fromEntries(els.map((el) => [[...el.classList].find((c) => c.startsWith('ctl-chain-field-')),"
-        " el.querySelector('input') ? el.querySelector('input').value : null]))")
+        " ((el.shadowRoot || el).querySelector('input') || {}).value]))")
 
 
 def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):

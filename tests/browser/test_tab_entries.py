@@ -74,3 +74,46 @@ def test_text_and_bad_numbers_in_a_tab_box_are_refused_and_named(on_tab):
     assert bh.entry_value(page, box) == good and not refused_mark(page, box)
     assert not any(words in text_of(page, message) for _, words in bad)
     assert dash.status()["revision"] == before[0]
+
+
+#: Every tab in order (the registered tabs' ``order``), as the tab bar shows them.
+ALL_TABS = ("design", "budget", "search", "rubber", "damping", "instrument", "measured")
+
+
+def test_no_box_on_any_tab_shows_more_than_three_significant_digits(dashboard):
+    """Every text box of every tab, as the browser shows it, after the Fig. 6 preset (the sidebar's
+    numbers) and with the instrument tab's literature chain (derived values such as √2 Hz)."""
+    page = dashboard.page
+    dashboard.change(lambda: bh.choose_preset(page, "fig6"))
+    seen = {}
+    instrument = "instrument"
+
+    def instrument_preset(name: str) -> None:
+        dashboard.change(lambda: bh.select_option(page, "ctl-instrument-preset", name))
+        wait_ftt(page, "d.busy === 'false'")
+
+    try:
+        for i, tab in enumerate(ALL_TABS):
+            page.locator(".main-tabs .bk-tab").nth(i).click()
+            wait_ftt(page, "d.tab === arg && d.busy === 'false'", tab)
+            if tab == instrument:
+                instrument_preset("oliva1998")
+            seen[tab] = page.locator("input").evaluate_all(  # Playwright's CSS pierces the shadow roots
+                "(els) => els.filter((el) => el.type === 'text' && el.checkVisibility()).map((el) => el.value)")
+            if tab == instrument:
+                instrument_preset("paper stack (Fig. 6)")  # what the other tests start from
+    finally:
+        if page.locator(".ctl-instrument-preset select").first.input_value() != "paper stack (Fig. 6)":
+            open_tab(page, instrument)
+            instrument_preset("paper stack (Fig. 6)")
+        open_tab(page, "design")
+    assert all(seen.values()), seen  # every tab has boxes, and they were read
+    for tab, values in seen.items():
+        for text in values:
+            for word in text.replace(",", " ").split():
+                mantissa = word.lower().split("e")[0].lstrip("+-\u2212")
+                if mantissa.replace(".", "", 1).isdigit():
+                    digits = mantissa.replace(".", "").lstrip("0")
+                    digits = digits if "." in mantissa else digits.rstrip("0")
+                    assert len(digits) <= 3, (tab, text)
+    assert "1.41" in seen["instrument"]  # the air stage's √2 Hz
