@@ -180,7 +180,7 @@ def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):
     for typed, words in (("abc", "cannot be 'abc': it takes a number, in N/m."),
                          ("-5", "cannot be -5: it takes a number > 0, in N/m."),
                          ("1e300", "cannot be 1e+300: it takes values > 0 and ≤ 1e+12 N/m.")):
-        tab.refuse(lambda: type_keys(page, box, typed))
+        tab.refuse(lambda typed=typed: type_keys(page, box, typed))
         msg = text_of(page, ".msg-instrument")
         assert f"stiffness of item 3 ({label}) {words}" in msg, msg
         assert bh.entry_value(page, box) == typed and refused_mark(page, box)  # kept, marked
