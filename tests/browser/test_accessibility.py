@@ -39,9 +39,6 @@ LIBRARY_FINDINGS = (
     LibraryFinding("aria-input-field-name", "noUi-handle",
                    "Bokeh's Slider and RangeSlider draw noUiSlider handles (role=slider) without aria-label or "
                    "aria-labelledby; the slider's title is a plain div beside them", "bokeh/bokeh#12259"),
-    LibraryFinding("button-name", "bk-spin-btn",
-                   "Bokeh's Spinner (Panel's IntInput and FloatInput) draws its up and down buttons as empty <button>s",
-                   "bokeh/bokeh#14336"),
     LibraryFinding("label", '<input type="checkbox">',
                    "Bokeh's Checkbox puts its label text in a sibling element, not a <label> around or for the input",
                    "bokeh/bokeh#14336"),
