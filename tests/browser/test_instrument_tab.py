@@ -155,6 +155,17 @@ def chain_fields(page) -> dict[str, str]:
         " ((el.shadowRoot || el).querySelector('input') || {}).value]))")
 
 
+def wait_message(page, words: str) -> str:
+    """The tab's message once it holds ``words`` (at most 20 s): each key typed is a refusal of
+    its own ('', 'a', 'ab'...), so the last one counted may not be the whole text's yet."""
+    for _ in range(200):
+        msg = text_of(page, ".msg-instrument")
+        if words in msg:
+            return msg
+        page.wait_for_timeout(100)
+    raise AssertionError(f"{words!r} not in {msg[-300:]!r}")
+
+
 def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):
     """A preset's derived values read as 3 digits (√2 Hz as 1.41); text, a negative or huge stiffness
     and a fraction where a count is due are refused with a message naming the item, the parameter,
@@ -180,9 +191,9 @@ def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):
     for typed, words in (("abc", "cannot be 'abc': it takes a number, in N/m."),
                          ("-5", "cannot be -5: it takes a number > 0, in N/m."),
                          ("1e300", "cannot be 1e+300: it takes values > 0 and ≤ 1e+12 N/m.")):
+        # typed key by key, each key is sent: wait for the message about the whole text
         tab.refuse(lambda typed=typed: type_keys(page, box, typed))
-        msg = text_of(page, ".msg-instrument")
-        assert f"stiffness of item 3 ({label}) {words}" in msg, msg
+        wait_message(page, f"stiffness of item 3 ({label}) {words}")
         assert bh.entry_value(page, box) == typed and refused_mark(page, box)  # kept, marked
         assert (tab.status()["revision"], verdict(page)) == before  # the last good design stays drawn
     bh.fill_entry(page, box, good)  # the good value again: the mark and the message go
@@ -198,7 +209,7 @@ def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):
     assert chain_fields(page)["ctl-chain-field-count"] == "3"
     before = (tab.status()["revision"], verdict(page))
     tab.refuse(lambda: type_keys(page, "ctl-chain-field-count", "2.5"))
-    assert "count of item 4 (pad) cannot be 2.5: it takes an integer ≥ 1." in text_of(page, ".msg-instrument")
+    wait_message(page, "count of item 4 (pad) cannot be 2.5: it takes an integer ≥ 1.")
     assert bh.entry_value(page, "ctl-chain-field-count") == "2.5" and refused_mark(page, "ctl-chain-field-count")
     assert (tab.status()["revision"], verdict(page)) == before
     bh.settle_for_screenshot(page)
