@@ -149,9 +149,10 @@ STACKED_CHILD_CSS = f"""
 }}
 """
 #: Tab headers wrap onto a second line rather than being cut (every header visible at any width).
-TABS_CSS = """
-.bk-header, .bk-headers-wrapper { flex-wrap: wrap; overflow: visible; }
-.bk-header .bk-tab { white-space: nowrap; }
+TABS_CSS = f"""
+.bk-header, .bk-headers-wrapper {{ flex-wrap: wrap; overflow: visible; }}
+.bk-header .bk-tab {{ white-space: nowrap; }}
+@media (max-width: {PHONE_MAX_PX}px) {{ .bk-header .bk-tab {{ padding: 3px 6px; font-size: 12px; }} }}
 """
 #: The status line on a phone: one line across the bottom.
 STATUS_PHONE_CSS = f"""
@@ -160,6 +161,37 @@ STATUS_PHONE_CSS = f"""
   :host {{ width: 100vw !important; min-width: 0 !important; padding: 2px 8px !important; }}
 }}
 """
+
+
+#: A tab's own row (its inputs beside its results, laid out by the tab's module): on a phone the
+#: parts go one below the other, each at the screen's width (side by side, the inputs' fixed
+#: 320-340 px left a 50 px strip for the results and pushed the page past the screen's edge).
+PHONE_STACK_CSS = f"""
+@media (max-width: {PHONE_MAX_PX}px) {{
+  :host {{ flex-direction: column !important; flex-wrap: nowrap !important; min-width: 0 !important; }}
+}}
+"""
+#: Panel gives a stretching layout the sum of its fixed-width children as ``min-width`` (the
+#: tabs and each tab's holder get the side-by-side width, 520 px on the instrument tab): on a
+#: phone, where those children are stacked, that minimum would push the page past the screen.
+PHONE_NO_MIN_WIDTH_CSS = f"""
+@media (max-width: {PHONE_MAX_PX}px) {{ :host {{ min-width: 0 !important; }} }}
+"""
+PHONE_STACKED_CHILD_CSS = f"""
+@media (max-width: {PHONE_MAX_PX}px) {{
+  :host {{ width: auto !important; min-width: 0 !important; max-width: 100% !important; align-self: stretch !important;
+           flex: 0 0 auto !important; }}
+}}
+"""
+
+
+def phone_stacked(root):
+    """``root`` (a tab's content) with its parts stacked on a phone when it is a row of them."""
+    if isinstance(root, pn.Row):
+        root.stylesheets = [*root.stylesheets, PHONE_STACK_CSS]
+        for obj in root.objects:
+            obj.stylesheets = [*obj.stylesheets, PHONE_STACKED_CHILD_CSS]
+    return root
 
 
 def responsive_row(*objects, **kw) -> pn.Row:
@@ -204,9 +236,12 @@ def build(page) -> pn.viewable.Viewable:
         styles={"position": "sticky", "top": "0", "z-index": "20", "background": "#ffffff",
                 "border-bottom": "1px solid #d0d7de"},
     )
+    for tab in page.tab_specs:
+        holder = page.tab_holder(tab.id)
+        holder.stylesheets = [*holder.stylesheets, PHONE_NO_MIN_WIDTH_CSS]
     page.tabs = pn.Tabs(*[(tab.title, page.tab_holder(tab.id)) for tab in page.tab_specs],
                         sizing_mode="stretch_width", css_classes=["main-tabs"], margin=(4, 4),
-                        stylesheets=[TABS_CSS])
+                        stylesheets=[TABS_CSS, PHONE_NO_MIN_WIDTH_CSS])
     main = pn.Column(key_strip, page.tabs, pn.Spacer(height=24), sizing_mode="stretch_width", css_classes=["main-area"],
                      margin=0, stylesheets=[MAIN_CSS], styles={"overflow-y": "auto", "height": f"calc(100dvh - {HEADER_HEIGHT}px)"})
     body = pn.Row(sidebar, main, sizing_mode="stretch_width", margin=0, css_classes=["page-body"], stylesheets=[BODY_CSS])

@@ -106,7 +106,7 @@ class Page:
             if cls.name not in self.views and (not first_paint or cls.stage == 0):
                 self._add(cls)
         if tab.layout is not None:
-            holder.objects = [tab.layout(dict(self.views), self)]
+            holder.objects = [layout.phone_stacked(tab.layout(dict(self.views), self))]
         if first_paint:
             self._later[tab_id] = [cls.name for cls in registry.views_of_tab(tab_id) if cls.name not in self.views]
             holder.objects[0].append(pn.pane.HTML(LATER_NOTE, css_classes=["tab-later-note"], sizing_mode="stretch_width",

@@ -8,12 +8,13 @@ crosshair is shared by both figures, and a read-out under them gives every shown
 and phase at the pointer's frequency (:data:`READOUT_JS`: in the browser, no server round trip).
 The markers (target, isolation frequency, natural frequencies, main peak) and the shading of
 the range where the lumped model stops holding (:func:`vis_core.validity.stack_validity`) are
-the ``markers`` view's, one stage later; the uploaded measurement (the measured tab's file) is
-the ``measurement`` view's.
+the ``markers`` view's, drawn after the curves in the same message (stage 0, like the key
+strip); the uploaded measurement (the measured tab's file) is the ``measurement`` view's.
 """
 
 from __future__ import annotations
 
+import html
 import math
 from dataclasses import dataclass
 
@@ -37,6 +38,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import results, wording
+from stm_vis_app.layout import PHONE_MAX_PX
 from stm_vis_app.results import Curve
 from stm_vis_app.view_settings import bode_grid, shown_stages
 from stm_vis_app.views.registry import View, register_view
@@ -116,6 +118,27 @@ div._stm_frame = requestAnimationFrame(() => {
   view.markup_el.innerHTML = `<div class="ro" data-f="${fx}"><span class="ro-f">f = ${f}</span>${rows.join('')}</div>`;
 });
 """
+#: On a phone the plot is ~270 px wide: a legend inside it covers the curves whatever its place.
+#: There the legend is this list under the magnitude plot (words wrap; nothing covers the data)
+#: and the canvas legend is hidden (:data:`PHONE_LEGEND_JS`); wider screens keep the canvas
+#: legend (click an entry to hide its curve) and never show the list.
+KEY_CSS = f"""
+:host {{ display: none !important; }}
+@media (max-width: {PHONE_MAX_PX}px) {{ :host {{ display: block !important; }} }}
+.bk-key {{ display: flex; flex-wrap: wrap; gap: 1px 12px; font-size: 12px; line-height: 16px; color: #24292f; }}
+.bk-key span {{ white-space: nowrap; }}
+.bk-key span.long {{ white-space: normal; }}
+.bk-key svg {{ vertical-align: -2px; margin-right: 4px; }}
+"""
+#: The canvas legend shown or hidden with the screen's width (the media query of KEY_CSS), in the
+#: browser, whenever the plot is laid out again (a phone turned to landscape gets it back).
+PHONE_LEGEND_JS = f"""
+const phone = window.matchMedia('(max-width: {PHONE_MAX_PX}px)').matches;
+if (legend.visible === phone) {{ legend.visible = !phone; }}
+"""
+#: Bokeh's named dash patterns as SVG stroke-dasharray (bokeh/core/enums.py DashPattern).
+SVG_DASHES = {"solid": "", "dashed": "6 4", "dotted": "2 4", "dotdash": "2 4 6 4", "dashdot": "6 4 2 4"}
+
 READOUT_CSS = """
 .ro { display: flex; flex-wrap: wrap; gap: 2px 14px; font-size: 12px; line-height: 16px; color: #24292f; }
 .ro-f { font-weight: 600; min-width: 92px; }
@@ -194,6 +217,31 @@ def sent(a) -> np.ndarray:
 EMPTY = np.empty(0, dtype=np.float32)
 
 
+def _dasharray(dash) -> str:
+    if isinstance(dash, str):
+        return SVG_DASHES.get(dash, "")
+    return " ".join(str(int(x)) for x in dash)
+
+
+def key_html(entries) -> str:
+    """The phone's legend: a swatch drawn like the curve (colour, dash; a dot for points, a
+    shaded box for a range) and the label, escaped (pin names are user text)."""
+    items = []
+    for label, color, dash, kind in entries:
+        c = html.escape(str(color), quote=True)
+        if kind == "band":
+            mark = f'<rect x="2" y="1" width="18" height="10" fill="{c}" fill-opacity="0.35"/>'
+        elif kind == "points":
+            mark = f'<circle cx="6" cy="6" r="2" fill="{c}"/><circle cx="15" cy="6" r="2" fill="{c}"/>'
+        else:
+            d = _dasharray(dash)
+            mark = (f'<line x1="0" y1="6" x2="22" y2="6" stroke="{c}" stroke-width="2.4"'
+                    + (f' stroke-dasharray="{d}"' if d else "") + "/>")
+        cls = ' class="long"' if len(label) > 32 else ""
+        items.append(f'<span{cls}><svg width="22" height="12" aria-hidden="true">{mark}</svg>{html.escape(label)}</span>')
+    return f'<div class="bk-key">{"".join(items)}</div>' if items else ""
+
+
 @register_view
 class BodeView(View):
     """Magnitude above phase; a redraw replaces data in place."""
@@ -233,9 +281,12 @@ class BodeView(View):
             fig.add_tools(CrosshairTool(overlay=cross))
 
         self.legend_items = [LegendItem(label=value(""), renderers=[r], visible=False) for r in self.mag_lines]
-        self.legend = Legend(items=self.legend_items, location="bottom_left", click_policy="hide",
+        self.legend = Legend(items=self.legend_items, location="bottom_left", click_policy="hide", name="bode-legend",
                              label_text_font_size="9pt", spacing=0, padding=4, background_fill_alpha=0.8)
         self.mag.add_layout(self.legend)
+        self.mag.js_on_change("inner_width", CustomJS(args=dict(legend=self.legend), code=PHONE_LEGEND_JS))
+        self.key = Div(text="", name="bode-key", css_classes=["bode-key"], sizing_mode="stretch_width",
+                       stylesheets=[KEY_CSS], margin=(0, 8, 4, 8))
 
         # Markers (drawn by the markers view): target line, isolation frequency, natural frequencies, main peak.
         target = self.state.view.target_db
@@ -264,7 +315,7 @@ class BodeView(View):
         # Other stages: one multi_line per figure, colour and label per line.
         self.stage_src = ColumnDataSource(data=dict(xs=[], db=[], phase=[], label=[], color=[]), name="bode-stages-src")
         self.stage_mag = self.mag.multi_line("xs", "db", source=self.stage_src, line_color="color", line_width=1.6,
-                                             legend_field="label")
+                                             legend_field="label", legend_name="bode-legend")
         self.stage_phase = self.phase.multi_line("xs", "phase", source=self.stage_src, line_color="color", line_width=1.6)
         # The uploaded measurement (drawn by the measurement view): points, phase when the file has one.
         self.meas_src = ColumnDataSource(data=dict(f=EMPTY, db=EMPTY, phase=EMPTY), name="bode-measured-src")
@@ -354,6 +405,25 @@ class BodeView(View):
         ncols = max(1, -(-entries // LEGEND_ROWS))
         if self.legend.ncols != ncols:
             self.legend.ncols = ncols
+        text = key_html(self.key_entries())
+        if self.key.text != text:
+            self.key.text = text
+
+    def key_entries(self) -> list[tuple[str, str, str, str]]:
+        """(label, colour, dash, kind) of every legend entry, in the canvas legend's order; kind is
+        "line", "points" (the measurement) or "band" (the invalid range)."""
+        out = []
+        for item, line in zip(self.legend_items, self.mag_lines):
+            if item.visible:
+                g = line.glyph
+                out.append((item.label.value, g.line_color, g.line_dash, "line"))
+        data = self.stage_src.data  # the other stages' entry (legend_field) follows the pool's
+        out += [(lab, col, "solid", "line") for lab, col in zip(data.get("label", []), data.get("color", []))]
+        if self.meas_item.visible:
+            out.append((self.meas_item.label.value, MEASURED_COLOR, "solid", "points"))
+        if self.invalid_item.visible:
+            out.append((self.invalid_item.label.value, INVALID_COLOR, "solid", "band"))
+        return out
 
     def show_measurement(self, m, file_name: str) -> None:
         """The measured tab's file over the model: magnitude, and phase when the file has one."""
@@ -387,6 +457,7 @@ class BodeView(View):
         import panel as pn
 
         return pn.Column(pn.pane.Bokeh(self.mag, sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(self.key, sizing_mode="stretch_width", css_classes=["bode-key-pane"], margin=0),
                          pn.pane.Bokeh(self.phase, sizing_mode="stretch_width"),
                          pn.pane.Bokeh(self.readout, sizing_mode="stretch_width", css_classes=["bode-readout-pane"]),
                          css_classes=["plot-bode"], sizing_mode="stretch_width")
@@ -405,7 +476,7 @@ class BodeMarkersView(View):
 
     name = "markers"
     tab = "design"
-    stage = 1
+    stage = 0  # with the curves (and the key strip): a marker never points at the previous design's peak
     order = 20
     reads = ("design.stack", "view.target_db", "view.freq_range")
 

@@ -53,6 +53,9 @@ CSS = """
 .verdict .cards { display: flex; gap: 8px; flex-wrap: wrap; }
 .verdict .card { border: 1px solid #d0d7de; border-radius: 6px; padding: 4px 10px; background: #fff; min-width: 110px; }
 .verdict .lbl { font-size: 11px; color: #57606a; } .verdict .val { font-size: 17px; font-weight: 600; color: #1f3b73; white-space: nowrap; }
+@media (max-width: 760px) {  /* a phone: numbers wrap at their spaces rather than run off the screen */
+  .ftt th, .ftt td { padding: 3px 4px; } .ftt .num { white-space: normal; }
+}
 .fileinfo { font-family: ui-monospace, SFMono-Regular, Menlo, monospace; font-size: 11.5px; white-space: pre-wrap;
             background: #f6f8fa; border: 1px solid #d0d7de; border-radius: 6px; padding: 6px 8px; max-height: 160px; overflow: auto; }
 """

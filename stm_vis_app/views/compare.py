@@ -38,6 +38,11 @@ CSS = """
 .pc tbody th { color: #57606a; font-weight: 600; text-align: left; }
 .pc tr.sect th { color: #1f3b73; padding-top: 6px; }
 .pc-wrap { overflow-x: auto; }
+@media (max-width: 760px) {  /* a phone: the table scrolls sideways in its box; the row names stay in sight */
+  .pc th, .pc td { padding: 2px 5px; }
+  .pc tbody th, .pc thead th:first-child { position: sticky; left: 0; background: #fff; z-index: 1; }
+  .pc caption { position: sticky; left: 0; white-space: normal; max-width: calc(100vw - 56px); }
+}
 """
 
 

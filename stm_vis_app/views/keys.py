@@ -127,7 +127,9 @@ class KeyNumbersView(View):
 
     name = "keys"
     tab = None
-    stage = 1
+    #: With the Bode view, in its message: the numbers always describe the curves on screen
+    #: (one stage later, a change showed new curves beside the previous design's numbers).
+    stage = 0
     order = 10
     reads = ("design.stack", "design.preset", "view.target_db", "view.freq_range")
 

@@ -4,8 +4,9 @@ A **view** is a class with ``@register_view`` that declares
 
 * ``name``  — its key in the status element (``data-<name>``) and in the scheduler;
 * ``tab``   — the tab it lives on (``None``: always visible, e.g. the key strip, the sidebar);
-* ``stage`` — its message: 0 with the Bode view (the first result of a change), 1 with the other
-  Bokeh views, 2 for the WebGL surface; lower stages are sent first;
+* ``stage`` — its message: 0 with the Bode view (the first result of a change; its markers and
+  the key strip come with it, so the numbers always describe the curves shown), 1 with the
+  other Bokeh views, 2 for the WebGL surface; lower stages are sent first;
 * ``reads`` — the state it reads (``"design"``, ``"view.freq_range"``, ``"design.stack"`` …):
   :meth:`View.inputs` sees only that (:class:`stm_vis_app.session_state.Reads`), so the
   declaration cannot drift from the code;

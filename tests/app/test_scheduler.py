@@ -148,7 +148,7 @@ def test_stages_are_drawn_in_order_one_message_each():
     async def scenario():
         log = []
         views = [make_view("surface", 2, log=log), make_view("trend", 1, log=log, order=2),
-                 make_view("keys", 1, log=log, order=1), make_view("bode", 0, log=log)]
+                 make_view("map", 1, log=log, order=1), make_view("bode", 0, log=log)]
         state, s = served(*views)
         s.start()
         await settle(s)
@@ -159,8 +159,69 @@ def test_stages_are_drawn_in_order_one_message_each():
         return log, s.seq_sent - seq0
 
     log, messages = run(scenario())
-    assert [name for name, _ in log] == ["bode", "keys", "trend", "surface"]
-    assert messages == 3  # stage 0, stage 1 (keys and trend together), stage 2
+    assert [name for name, _ in log] == ["bode", "map", "trend", "surface"]
+    assert messages == 3  # stage 0, stage 1 (map and trend together), stage 2
+
+
+def test_the_key_strip_and_the_bode_markers_arrive_in_the_bode_views_message():
+    # The real views, served: every message that draws the Bode curves also draws the key strip
+    # and the markers, for the same design (a stage later, the strip showed the previous
+    # design's numbers beside the new curves), also for the changes that arrive while a slower
+    # stage computes (they are drawn from _while_waiting).
+    from stm_vis_app.page import Page
+    from stm_vis_app.views import registry
+
+    stages = {cls.name: cls.stage for cls in registry.views()}
+    assert stages["keys"] == stages["markers"] == stages["bode"] == 0
+
+    page = Page()  # builds the views; its own scheduler (no server) is replaced by a served one
+    page.scheduler.close()
+    messages: list[dict] = []
+
+    @contextlib.contextmanager
+    def one_message(doc):
+        messages.append({})
+        yield
+        msg = messages[-1]
+        msg["stacks"] = {name: s.slots[name].drawn_inputs.stack for name in msg if name != "stacks"}
+
+    s = SessionScheduler(page.state, doc=LoopDoc(), worker_pool=WorkerPool(threads=2), hold=one_message)
+    s.active_tab = "design"
+    for name in ("bode", "keys", "markers"):
+        view = page.views[name]
+        draw = view.draw
+        view.draw = lambda result, draw=draw, name=name: (messages[-1].__setitem__(name, True), draw(result))
+        s.add_view(view)
+    gate = Gate()
+    s.add_view(make_view("slow", 1, reads=("design",), gate=gate))
+
+    async def scenario():
+        s.start()
+        await settle_until(lambda: gate.calls, "the slow stage never started")
+        for n in (7, 8):  # while the slow stage computes: drawn from _while_waiting
+            page.state.design.submit(n=n)
+            await settle_until(lambda: any(m.get("stacks", {}).get("bode", None) is not None
+                                           and m["stacks"]["bode"].n == n for m in messages), f"n = {n} never drawn")
+        page.state.design.submit(stiffness=5e4)
+        gate.event.set()
+        await settle(s)
+
+    try:
+        run(scenario())
+        drawn_bode = [m for m in messages if "bode" in m]
+        assert len(drawn_bode) >= 4  # the first design, n = 7, n = 8, the new K
+        for m in drawn_bode:
+            assert {"keys", "markers"} <= set(m), m
+            assert m["stacks"]["keys"] == m["stacks"]["markers"] == m["stacks"]["bode"], m
+        assert not any(("keys" in m or "markers" in m) and "bode" not in m for m in messages)
+        final = page.state.design.stack
+        assert final.n == 8 and final.stiffnesses[0] == 5e4
+        assert s.slots["keys"].drawn_inputs.stack == final
+        assert page.views["keys"].drawn["raw"].first_resonance_hz == pytest.approx(
+            float(__import__("vis_core").natural_frequencies(final)[0]), rel=1e-12)  # the same solver: exact
+    finally:
+        s.close()
+        page.close()
 
 
 def test_a_new_change_gets_its_bode_before_older_slow_views_finish():
