@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from bokeh.core.properties import value
-from bokeh.events import MouseMove
+from bokeh.events import MouseMove, Tap
 from bokeh.models import (
     ColumnDataSource,
     CrosshairTool,
@@ -62,7 +62,10 @@ SELECTED_K_COLOR = "#c2185b"
 MEASURED_COLOR = "#111111"
 #: The range where the lumped model stops holding (plates bend, rubber has standing waves).
 INVALID_COLOR = "#9e9e9e"
-READOUT_HINT = "Move the pointer over the plot: every shown curve's gain and phase at that frequency."
+#: The read-out's first words: with a mouse, pointing; on a touch screen (no hover), a tap.
+READOUT_HINT = ("<span class='ro-mouse'>Move the pointer over the plot: every shown curve's gain and phase at that "
+                "frequency.</span><span class='ro-touch'>Tap the plot: every shown curve's gain and phase at that "
+                "frequency.</span>")
 
 #: The read-out, in the browser: each shown curve interpolated linearly in log f at the pointer's
 #: frequency (a binary search per curve: 16 curves of 2000 points cost microseconds), at most
@@ -143,6 +146,8 @@ READOUT_CSS = """
 .ro { display: flex; flex-wrap: wrap; gap: 2px 14px; font-size: 12px; line-height: 16px; color: #24292f; }
 .ro-f { font-weight: 600; min-width: 92px; }
 .ro-item i { display: inline-block; width: 10px; height: 10px; margin-right: 4px; border-radius: 2px; }
+.ro-touch { display: none; }
+@media (hover: none) { .ro-mouse { display: none; } .ro-touch { display: inline; } }
 """
 
 
@@ -344,6 +349,7 @@ class BodeView(View):
                                   measured=self.meas_mag), code=READOUT_JS)
         for fig in (self.mag, self.phase):
             fig.js_on_event(MouseMove, move)
+            fig.js_on_event(Tap, move)  # a touch screen sends no pointer moves
         stage_tips = [("curve", "@label"), ("f", "$x{0,0.[000]} Hz"), ("value", "$y{0.0}")]
         self.mag.add_tools(HoverTool(renderers=[self.stage_mag], tooltips=stage_tips))
         self.phase.add_tools(HoverTool(renderers=[self.stage_phase], tooltips=stage_tips))

@@ -228,3 +228,22 @@ def test_phone_every_tab_fits_the_screen(phone):
     finally:
         open_tab(phone, 0, tabs[0].id)
     assert problems == {}, problems
+
+
+def test_phone_reads_every_curve_where_the_plot_is_tapped(phone):
+    # A touch screen sends no pointer moves: the read-out follows a tap, and says so.
+    readout = phone.locator(".bode-readout").first
+    hint = readout.evaluate("(e) => (e.shadowRoot || e).querySelector('.ro').innerText")
+    assert hint.startswith("Tap the plot"), hint
+    mag = phone.locator(".plot-bode-mag").first
+    mag.scroll_into_view_if_needed()
+    box = mag.bounding_box()
+    phone.touchscreen.tap(box["x"] + box["width"] * 0.6, box["y"] + box["height"] * 0.5)
+    phone.wait_for_function(
+        """(el) => { const ro = (el.shadowRoot || el).querySelector('.ro'); return ro && ro.dataset.f; }""",
+        arg=readout.element_handle(), timeout=10_000)
+    items = readout.evaluate("""(e) => Array.from((e.shadowRoot || e).querySelectorAll('.ro-item'),
+                                                  (i) => [i.dataset.label, Number(i.dataset.db)])""")
+    labels = [label for label, _ in items]
+    assert labels[0] == "stage 6 (top), current design" and all(db == db for _, db in items), items  # numbers, not NaN
+
