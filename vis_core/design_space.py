@@ -64,6 +64,9 @@ def as_rubber(rubber) -> Rubber:
 #: Most rubbers one search compares (each multiplies the designs).
 MAX_RUBBERS = 12
 
+#: Significant digits of the plate masses the search tries (:meth:`DesignLimits.plate_masses`).
+_READABLE_DIGITS = 3
+
 
 def as_rubbers(rubber) -> tuple[Rubber, ...]:
     """One rubber (anything :func:`as_rubber` takes) or a list/tuple of them, as a tuple."""
@@ -158,8 +161,19 @@ class DesignLimits:
         object.__setattr__(self, "head_mass_kg", _v.nonnegative_scalar("head_mass_kg", self.head_mass_kg))
 
     def plate_masses(self) -> np.ndarray:
+        """The plate masses tried [kg]: ``n_plate_masses`` log-spaced over the range, each inner
+        one rounded to the fewest significant digits (at least 3) that keep the grid strictly
+        increasing, so that a design found is one a person can read and a workshop can make
+        (0.0108 kg, not 0.010811249380...); the range's ends are kept as given."""
         lo, hi = self.plate_mass_range_kg
-        return np.geomspace(lo, hi, self.n_plate_masses) if hi > lo else np.array([lo])
+        if hi == lo:
+            return np.array([lo])
+        grid = np.geomspace(lo, hi, self.n_plate_masses)
+        for digits in range(_READABLE_DIGITS, 18):
+            readable = np.array([lo] + [float(f"{m:.{digits}g}") for m in grid[1:-1]] + [hi])
+            if np.all(np.diff(readable) > 0):
+                return readable
+        return grid  # pragma: no cover (17 significant digits round-trip every double)
 
 
 @dataclass(frozen=True)

@@ -165,3 +165,27 @@ def test_robust_search_over_several_rubbers_is_each_rubbers_own():
     # the same seed gives every rubber the same relative draws: each half is that rubber's search
     np.testing.assert_array_equal(both.probability, np.concatenate([a.probability for a in alone]))
     assert both.to_records()[len(alone[0])]["rubber"] == rubbers[1].name
+
+
+def _digits(x: float) -> int:
+    """Significant digits a double needs: the fewest d with float(f"{x:.{d}g}") == x."""
+    return next(d for d in range(1, 18) if float(f"{x:.{d}g}") == x)
+
+
+@pytest.mark.parametrize("count, lo, hi", [(60, 0.01, 1.0), (7, 0.0123456, 0.987654), (5000, 0.01, 1.0), (2, 0.2, 0.3)])
+def test_plate_masses_are_readable_log_spaced_and_distinct(count, lo, hi):
+    """The grid is np.geomspace's within its rounding (half a unit in the last digit kept: 3
+    digits give 0.5 % at most), strictly increasing, with the range's ends as given and every
+    inner mass written with the fewest digits (at least 3) that keep the grid increasing."""
+    masses = vc.DesignLimits(plate_mass_range_kg=(lo, hi), n_plate_masses=count).plate_masses()
+    exact = np.geomspace(lo, hi, count)
+    assert masses[0] == lo and masses[-1] == hi
+    assert np.all(np.diff(masses) > 0)
+    digits = max([_digits(m) for m in masses[1:-1]], default=3)
+    assert 3 <= digits <= 17
+    np.testing.assert_allclose(masses, exact, rtol=0.5 * 10.0 ** (1 - digits))
+    if count == 60:  # 2 decades in 59 steps of 8 %: 3 digits keep it increasing
+        assert digits == 3
+    if digits > 3:  # one digit fewer would have made two neighbours equal (or reversed them)
+        fewer = np.array([float(f"{m:.{digits - 1}g}") for m in exact[1:-1]])
+        assert not np.all(np.diff(np.concatenate([[lo], fewer, [hi]])) > 0)
