@@ -342,3 +342,21 @@ def test_quick_start_on_a_fresh_copy(tmp_path):
         if command != test:  # the quick inner loop: a part of the suite, without the slow tests
             assert ids < everything and this not in ids, command
             assert not any(i.startswith("tests/browser/test_browser_controls.py") for i in ids), command  # browser
+
+
+#: README picture -> the browser test's reference it shows (the same bytes: the reference is the
+#: picture a test made and a person looked at, so a README picture can only be as old as it)
+README_PICTURES = {
+    "docs/screenshot-dashboard.png": "tests/browser/reference/screen-desktop-1400x900.png",
+    "docs/screenshot-phone.png": "tests/browser/reference/screen-phone-390x844.png",
+    "docs/screenshot-worked-example.png": "tests/browser/reference/worked-example-vc-c.png",
+}
+
+
+def test_every_readme_picture_is_its_current_reference():
+    text = README.read_text(encoding="utf-8")
+    shown = set(re.findall(r"(docs/[\w./-]+\.png)", text))
+    assert shown == set(README_PICTURES), f"README shows {sorted(shown)}; map each to its reference above"
+    stale = [doc for doc, ref in README_PICTURES.items() if (ROOT / doc).read_bytes() != (ROOT / ref).read_bytes()]
+    assert not stale, (f"{stale} differ from the reference they show: after updating a reference and looking at "
+                       "it, copy it over the README picture (cp <reference> <picture>)")
