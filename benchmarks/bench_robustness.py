@@ -11,13 +11,14 @@ per draw. The goal is ≥ 50×. Also the robust design search for an attenuation
 batched kernel call at f_req, the crossing search only where f_req lies below a pair's highest
 mode), its former path (a crossing search for every pair) and a plain per-draw loop through the
 public API, all in this run, with the count of differing verdicts and the peak memory. Then the
-search for a gap-noise requirement, current path against every pair on its whole grid, with the
-designs whose verdicts differ counted. The load average is printed beside every figure: the
+search for a gap-noise requirement: the current path against the previous per-pair partial sums and
+against every pair on its whole grid, with the designs whose verdicts differ counted. The load average is printed beside every figure: the
 machine is shared.
 
     .venv/bin/python benchmarks/bench_robustness.py
     .venv/bin/python benchmarks/bench_robustness.py --draws 2000 --loop-draws 100 --repeat 3
     .venv/bin/python benchmarks/bench_robustness.py --only-gap --gap-masses 250   # 1 945 designs
+    .venv/bin/python benchmarks/bench_robustness.py --only-gap --gap-masses 250 --no-whole-grid
 """
 
 from __future__ import annotations
@@ -120,13 +121,37 @@ def _search_benchmark(n_masses: int, loop_pairs: int, spread) -> None:
           f"{_uptime()}")
 
 
-def _gap_search_benchmark(n_masses: int, spread) -> None:
+def _per_pair_gap_passes(nominal, rubber, spread, draws, seed, max_stages, settings):
+    """The gap-noise search's previous path, kept here as a baseline: every design × draw of one n
+    tiled into one row per pair, each row's own grid and kernel calls, summed in runs from its first
+    mode outward and dropped once past target² (robustness._gap_verdicts, which viscous rubber still
+    takes), the whole grid where the sum ends within the margin."""
+    counts = np.zeros(len(nominal))
+    for n in np.unique(nominal.n_stages):
+        idx = np.nonzero((nominal.n_stages == n) & nominal.feasible)[0]
+        n = int(n)
+        masses = np.repeat(nominal.plate_mass_kg[idx, None], n, axis=1)
+        masses[:, -1] += nominal.head_mass_kg
+        for j in range(rb._n_chunks(draws)):
+            rows = rb._chunk_rows(draws, j)
+            fk, fd = rb._chunk_factors(spread, seed, j, rows, max_stages)
+            tile = (idx.size, 1)
+            k = np.tile(rubber.stiffness * fk[:, :n], tile)
+            c = np.tile(rubber.damping * fd[:, :n], tile)
+            eta = np.tile(rubber.loss_factor * fd[:, :n], tile)
+            m = np.repeat(masses, rows, axis=0)
+            counts[idx] += rb._gap_verdicts(m, k, c, eta, settings).reshape(idx.size, rows).sum(axis=1)
+    return counts
+
+
+def _gap_search_benchmark(n_masses: int, spread, whole_grid: bool = True) -> None:
     """The robust design search for a gap-noise requirement (1 pm on VC-C, 8 kHz Q = 10 head):
-    current path (runs of each pair's grid summed from its first mode's centre outward, the pair
-    rejected as soon as its sum exceeds target², the whole grid only where the sum ends within
-    rounding of the target) against the former one (every pair on its whole grid), same run, with
-    the count of designs whose passing draws differ. Wall and CPU time (this process's CPU: the
-    machine is shared, so the wall time depends on what others run)."""
+    the current path (hysteretic rubber: one unit-mass kernel call per draw shared by every design,
+    the first mode's span, then bounds from the draws' shared sums with the tails bounded, then the
+    whole grid near the target; viscous rubber: the per-pair partial sums), the previous per-pair
+    path (partial sums on each pair's own grid) and the former one (every pair on its whole grid),
+    same run, with the count of designs whose passing draws differ. CPU time of this process beside
+    the wall time (the machine is shared, so the wall time depends on what others run)."""
     lim = vc.DesignLimits(n_plate_masses=n_masses)
     draws, seed = 1000, 1
     for name, target in (("viton_toroidal_oliva1992", 1e-12), ("viton_ligo_hysteretic", 4e-12)):
@@ -137,18 +162,22 @@ def _gap_search_benchmark(n_masses: int, spread) -> None:
         t_new, cpu_new = time.perf_counter() - t, time.process_time() - cpu
         load_new = _load()
         _, settings = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
-        t, cpu = time.perf_counter(), time.process_time()
-        old = _old_search_passes(vc.design_search(rubber, req, lim), rubber, spread, draws, seed, lim.max_stages, settings)
-        t_old, cpu_old = time.perf_counter() - t, time.process_time() - cpu
         feas = res.search.feasible
         pairs = int(feas.sum()) * draws
-        differ = int(np.sum(old[feas] != res.probability[feas] * draws))
         print(f"robust design search, {req.describe()}, {name}: {pairs // draws} designs × {draws} draws "
               f"(P > 0 for {int((res.probability[feas] > 0).sum())})")
-        print(f"  current {t_new:6.2f} s wall, {cpu_new:6.2f} s CPU = {pairs / cpu_new:7.0f} design-draws per CPU s; "
+        print(f"  current   {t_new:6.2f} s wall, {cpu_new:6.2f} s CPU = {pairs / cpu_new:7.0f} design-draws per CPU s; "
               f"{load_new}")
-        print(f"  former  {t_old:6.2f} s wall, {cpu_old:6.2f} s CPU; ratio {cpu_old / cpu_new:4.1f}x CPU "
-              f"({t_old / t_new:4.1f}x wall); designs whose passing draws differ: {differ}; {_load()}")
+        baselines = [("per pair", _per_pair_gap_passes)]
+        if whole_grid:
+            baselines.append(("whole grid", _old_search_passes))
+        for label, fn in baselines:
+            t, cpu = time.perf_counter(), time.process_time()
+            old = fn(vc.design_search(rubber, req, lim), rubber, spread, draws, seed, lim.max_stages, settings)
+            t_old, cpu_old = time.perf_counter() - t, time.process_time() - cpu
+            differ = int(np.sum(old[feas] != res.probability[feas] * draws))
+            print(f"  {label:10s}{t_old:6.2f} s wall, {cpu_old:6.2f} s CPU; ratio {cpu_old / cpu_new:4.1f}x CPU "
+                  f"({t_old / t_new:4.1f}x wall); designs whose passing draws differ: {differ}; {_load()}")
 
 
 def _pair_verdict(res, i, d, rubber, spread, lim, settings) -> bool:
@@ -172,13 +201,15 @@ def main(argv=None) -> int:
     ap.add_argument("--gap-masses", type=int, default=25,
                     help="plate masses per n in the gap-noise search (default 25: 194 designs; 250: 1 945)")
     ap.add_argument("--only-gap", action="store_true", help="run only the gap-noise search")
+    ap.add_argument("--no-whole-grid", action="store_true",
+                    help="gap-noise search: skip the whole-grid baseline (minutes at 1 945 designs)")
     ap.add_argument("--search-loop-pairs", type=int, default=300,
                     help="design × draw pairs the plain loop of the search decides (default 300)")
     args = ap.parse_args(argv)
     spread = ParameterSpread(10.0, 20.0)
     if args.only_gap:
         print(_uptime())
-        _gap_search_benchmark(args.gap_masses, spread)
+        _gap_search_benchmark(args.gap_masses, spread, not args.no_whole_grid)
         return 0
     stack = vc.paper_case("fig6").stack  # six stages: the paper's Fig. 6
     monte_carlo(stack, spread, draws=50, seed=10_000)  # warm-up (imports, first allocations)
@@ -201,7 +232,7 @@ def main(argv=None) -> int:
     print(f"best: vectorised {1 / min(vec):.0f} draws/s, plain loop {1 / min(loop):.1f} draws/s: "
           f"ratio {ratio:.1f}x (goal ≥ 50x: {'met' if ratio >= 50 else 'NOT met'}); {_load()}")
     _search_benchmark(args.search_masses, args.search_loop_pairs, spread)
-    _gap_search_benchmark(args.gap_masses, spread)
+    _gap_search_benchmark(args.gap_masses, spread, not args.no_whole_grid)
     return 0
 
 

@@ -49,6 +49,12 @@ What each metric needs (evaluated for all draws at once)
   hysteretic one's). A pair whose whole sum ends within 1e-9 of target² is summed again
   whole, as the Monte Carlo sums it, so the verdicts are the full integral's. Designs of equal
   plates share one unit-mass eigen-solve per draw (bit for bit what :func:`_modes` gives each).
+* Hysteretic rubber (no viscous term) on equal plates (:func:`_hysteretic_gap_verdicts`): |T|
+  of plates m at f is |T| of unit plates at f·√m, so one kernel call per draw gives |T| at every
+  design's mode points; and |T| = ∏|μ_k|/|μ_k − mω²| (μ_k the eigenvalues of K + j·ηK) does not
+  decrease below f_1 nor increase above f_n, so the tails of the grid beyond the modes are
+  bounded (:func:`_tail_bounded_power`) and a pair whose upper bound lies below target² passes
+  without its whole grid.
 
 The probability of passing is p̂ = k/N with standard error √(p̂(1 − p̂)/N) and Wilson's 95 %
 score interval (E. B. Wilson, J. Am. Stat. Assoc. 22, 209, 1927), which stays inside 0–1
@@ -476,7 +482,7 @@ def _gap_rms(grid, log_t, floor: FloorSpectrum, head_f0, head_q):
     return np.sqrt(_gap_power(grid, log_t, floor, head_f0, head_q))
 
 
-def _gap_power(grid, log_t, floor: FloorSpectrum, head_f0, head_q):
+def _gap_power(grid, log_t, floor: FloorSpectrum, head_f0, head_q, nodes=None):
     """Gap rms² [m²] (B,) on the rows' grids (B, m) with the budget's rule: the power law
     through each pair of neighbours integrated exactly (vis_core/_integration.py).
 
@@ -487,37 +493,73 @@ def _gap_power(grid, log_t, floor: FloorSpectrum, head_f0, head_q):
     without leaving the log domain (two transcendental functions a point fewer, and no
     underflow of |T|²). A floor with zeros, a grid outside the floor's range (where the
     budget takes the trapezoid against its zero) or a value that is not finite take the
-    budget's own rule.
+    budget's own rule. Rows are taken in blocks of :data:`_GAP_BLOCK_POINTS` points, so that
+    the work arrays stay in cache (twice as fast as whole arrays; the same numbers, row for row).
+    ``nodes``: (ln f, ln S) of the floor's interpolant, default its whole table
+    (:func:`_floor_log_nodes` gives the same interpolant on fewer nodes).
     """
     f_floor, s_floor = floor.freq_hz, floor.displacement_psd
-    u = np.log(grid)
-    r2 = (grid / head_f0) ** 2
     fast = bool(np.all(s_floor > 0)) and grid.min() >= f_floor[0] and grid.max() <= f_floor[-1]
+    b, m = grid.shape
     if fast:
+        uf, lsf = (np.log(f_floor), np.log(s_floor)) if nodes is None else nodes
+        power = np.empty(b)
+        rows = max(1, _GAP_BLOCK_POINTS // max(m, 1))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
-            ln_g = np.interp(u.ravel(), np.log(f_floor), np.log(s_floor)).reshape(grid.shape)
-            ln_g += u
-            ln_g += np.log(r2 * r2 / ((1.0 - r2) ** 2 + r2 / head_q**2))
-            ln_g += _TWO_LN10 * log_t
-            du = np.diff(u, axis=1)
-            d = np.abs(np.diff(ln_g, axis=1))
-            top = np.maximum(ln_g[:, :-1], ln_g[:, 1:])
-            small = d < 1e-8
-            factor = np.where(small, 1.0 - 0.5 * d, -np.expm1(-d) / np.where(small, 1.0, d))
-            power = (du * np.exp(top) * factor).sum(axis=1)
+            for r0 in range(0, b, rows):
+                g = grid[r0 : r0 + rows]
+                u = np.log(g)
+                ln_g = np.interp(u, uf, lsf)
+                ln_g += u
+                r2 = (g / head_f0) ** 2
+                ln_g += np.log(r2 * r2 / ((1.0 - r2) ** 2 + r2 / head_q**2))
+                ln_g += _TWO_LN10 * log_t[r0 : r0 + rows]
+                du = np.diff(u, axis=1)
+                d = np.abs(np.diff(ln_g, axis=1))
+                top = np.maximum(ln_g[:, :-1], ln_g[:, 1:])
+                small = d < 1e-8
+                factor = np.where(small, 1.0 - 0.5 * d, -np.expm1(-d) / np.where(small, 1.0, d))
+                power[r0 : r0 + rows] = (du * np.exp(top) * factor).sum(axis=1)
         bad = ~np.isfinite(power)
         if not np.any(bad):
             return power
     else:
-        power = np.empty(grid.shape[0])
-        bad = np.ones(grid.shape[0], dtype=bool)
-    g, lt, rr = grid[bad], log_t[bad], r2[bad]
+        power = np.empty(b)
+        bad = np.ones(b, dtype=bool)
+    g, lt = grid[bad], log_t[bad]
+    rr = (g / head_f0) ** 2
     sf = floor.resample(g.ravel(), outside="zero").reshape(g.shape)
     with np.errstate(under="ignore"):
         h2 = rr * rr / ((1.0 - rr) ** 2 + rr / head_q**2)
         gap = h2 * sf * 10.0 ** (2.0 * lt)
     power[bad] = _segment_integrals(g, gap).sum(axis=1)
     return power
+
+
+#: Points per block of :func:`_gap_power` (about 30 work arrays of 256 KB: within a core's cache).
+_GAP_BLOCK_POINTS = 32768
+
+
+def _floor_log_nodes(floor: FloorSpectrum) -> tuple[np.ndarray, np.ndarray]:
+    """(ln f, ln S) of the floor's log–log interpolant on fewer of its nodes, with the same values
+    to 1e-13 (absolute in ln S, i.e. 1e-13 relative in S): a run of interior nodes where the slope
+    does not change is dropped if the chord across it passes within 1e-13 of each of them (a
+    criterion floor, a power law tabulated on 1 844 points, keeps its two ends; a measured floor
+    keeps nearly all). Both interpolants are linear between the kept nodes' neighbours, so the
+    largest difference is at a dropped node: checked there. Only the gap-noise search's partial
+    sums use it: they decide only outside :data:`_VERDICT_MARGIN` (1e-9) of the target."""
+    u, ls = np.log(floor.freq_hz), np.log(floor.displacement_psd)
+    if not np.all(np.isfinite(ls)) or u.size < 3:
+        return u, ls
+    slope = np.diff(ls) / np.diff(u)
+    same = np.abs(np.diff(slope)) <= 1e-9 * np.maximum(1.0, np.abs(slope[1:]))  # candidates (interior 1 … N−2)
+    keep = np.ones(u.size, dtype=bool)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], same.astype(np.int8), [0]])))
+    for a, b in zip(edges[::2] + 1, edges[1::2] + 1):  # interior nodes a … b−1, chord from a−1 to b
+        chord = ls[a - 1] + (ls[b] - ls[a - 1]) * (u[a:b] - u[a - 1]) / (u[b] - u[a - 1])
+        if np.max(np.abs(chord - ls[a:b])) <= 1e-13:
+            keep[a:b] = False
+    return u[keep], ls[keep]
 
 
 _TWO_LN10 = 2.0 * np.log(10.0)
@@ -531,6 +573,8 @@ class _Settings:
     head_q: float
     requirement: AttenuationRequirement | GapNoiseRequirement
     metrics: tuple
+    #: The floor's interpolant on fewer nodes (:func:`_floor_log_nodes`), for the search's partial sums.
+    floor_nodes: tuple | None = None
 
 
 def _chunk_metrics(masses, k, c, eta, s: _Settings) -> dict:
@@ -764,7 +808,8 @@ def _requirement_and_settings(requirement, floor, head_f0_hz, head_q, isolation_
         need.add("isolation")
     if "gap" in need and fl is None:
         raise StackValueError("floor", floor, "a floor for the gap rms (a FloorSpectrum or a criterion name)")
-    return req, _Settings(float(level), fl, float(f0), float(q), req, tuple(sorted(need)))
+    nodes = _floor_log_nodes(fl) if isinstance(req, GapNoiseRequirement) and fl is not None else None
+    return req, _Settings(float(level), fl, float(f0), float(q), req, tuple(sorted(need)), nodes)
 
 
 def _seed(seed) -> int:
@@ -990,10 +1035,14 @@ def _search_chunk(
     eta = rubber.loss_factor * fd[:, :n]
     if isinstance(settings.requirement, AttenuationRequirement):
         return _attenuation_verdicts(masses, k, c, eta, settings.requirement)
+    equal = bool(np.all(masses == masses[:, :1]))
+    assert settings.floor is not None
+    if equal and not np.any(c) and np.all(settings.floor.displacement_psd > 0):
+        return _hysteretic_gap_verdicts(masses[:, 0], k, c, eta, settings)  # |T| a function of f·√m alone
     m = np.repeat(masses, rows, axis=0)
     tile = (p, 1)
     modes = None
-    if np.all(masses == masses[:, :1]):  # equal masses: one eigen-solve per draw for every design
+    if equal:  # equal masses: one eigen-solve per draw for every design
         lam, damping = _unit_modes(k, c, eta)
         mp = masses[:, :1, None]  # (p, 1, 1) against (r, n): the same values as _modes row by row
         f, z = _scaled_modes(mp, lam[None], tuple(None if d is None else d[None] for d in damping))
@@ -1044,6 +1093,7 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
     b, n = k.shape
     limit = req.target_m**2 * (1.0 + _VERDICT_MARGIN)
     modes_hz, zeta = _modes(masses, k, c, eta) if modes is None else modes
+    nodes = s.floor_nodes
     first = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
     second = _mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
     # the second mode's points inside the first's span are its lowest ones (ascending): a prefix
@@ -1061,7 +1111,7 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
         mm = masses[r] if masses.ndim > 1 else masses
         for i0, i1 in runs:
             pts = _run_points(first[r], i0, i1, second[r], base)
-            power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q)
+            power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q, nodes)
         open_rows[r] = power[r] <= limit
     # the rows whose first mode's span is summed and still open: the rest of their grid, the
     # part above the span first (the higher modes: most of what is left), one mode's worth of
@@ -1079,7 +1129,7 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
             r = rest[j]
             pts = part[j]
             mm = masses[r] if masses.ndim > 1 else masses
-            power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q)
+            power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q, nodes)
         total = power[rest]
         passes[rest] = total <= target2 * (1.0 - _VERDICT_MARGIN)
         # a sum within rounding of target² is summed again, whole
@@ -1091,6 +1141,293 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
         rms = _gap_rms(g, _log10_response(mm, k[r], c[r], eta[r], g), floor, s.head_f0, s.head_q)
         passes[r] = rms <= req.target_m
     return passes
+
+
+#: Pairs (designs × draws) of one block of :func:`_hysteretic_gap_verdicts` (its work arrays
+#: hold a few hundred doubles a pair: about 100 MB for a block of n = 8).
+_SHARED_BLOCK_PAIRS = 40_000
+
+
+def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
+    """Gap rms ≤ target? (p, r) for designs of p equal plates ``plates`` [kg] (p,) against r draws
+    (k, c, eta (r, n)) of a rubber without viscous damping (c = 0): the verdicts of
+    :func:`_chunk_metrics` on every pair's own grid.
+
+    Without a viscous term the kernel sees the masses and the frequency only through M·ω², so
+    |T| of plates m at f is |T| of unit plates at f·√m, and the modes scale as 1/√m with the same
+    damping ratios: a pair's mode points are its draw's unit-mass mode points over √m, and |T| at
+    them is the draw's unit-mass |T| at those points, computed once per draw for every design (the
+    same numbers as the pair's own kernel call, to rounding: M·ω² agrees to a few ulp). Only the
+    coarse grid's points, fixed in f, take a kernel call per pair. Then, as :func:`_gap_verdicts`:
+    the first mode's span (its points, the second mode's and the coarse grid's inside it) is
+    summed first, and a pair whose sum exceeds target² fails; the others are summed on their
+    whole grid; a pair whose sum ends within :data:`_VERDICT_MARGIN` of target² is summed again
+    by :func:`_chunk_metrics`' own code, so the verdicts are the full integral's.
+    """
+    req = s.requirement
+    assert s.floor is not None and isinstance(req, GapNoiseRequirement)
+    floor = s.floor
+    lo, hi = float(floor.freq_hz[0]), float(floor.freq_hz[-1])
+    p, (r, n) = plates.size, k.shape
+    target2 = req.target_m**2
+    limit = target2 * (1.0 + _VERDICT_MARGIN)
+    lam, damping = _unit_modes(k, c, eta)
+    unit_hz, zeta = _scaled_modes(np.ones((r, 1)), lam, damping)
+    unit_pts = _mode_points(unit_hz, zeta, 0.0, np.inf)  # (r, n·MODE_POINTS), unclipped
+    unit_log = _log10_response(np.ones(n), k, c, eta, unit_pts)
+    first, first_log = unit_pts[:, :MODE_POINTS], unit_log[:, :MODE_POINTS]
+    if n > 1:  # the second mode's points inside the first's span are its lowest: a prefix
+        w2 = int((unit_pts[:, MODE_POINTS : 2 * MODE_POINTS] <= first[:, -1:]).sum(axis=1).max(initial=0))
+    else:
+        w2 = 0
+    second = unit_pts[:, MODE_POINTS : MODE_POINTS + w2]
+    second_log = unit_log[:, MODE_POINTS : MODE_POINTS + w2]
+    alone = np.ones(r, dtype=bool)  # no third mode's point inside the first mode's span
+    if n > 2:
+        alone = unit_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > first[:, -1]
+    base = _base_points(lo, hi, 1)[0]
+    nodes = s.floor_nodes
+    z_static = element_stiffness(k, c, eta, _ONE)[:1]  # K(1 + jη): the same at every frequency
+    lnw_base = _ln_gap_weight(base, floor, s.head_f0, s.head_q, nodes)
+    out = np.zeros((p, r), dtype=bool)
+    dstep = max(1, _SHARED_BLOCK_PAIRS // r)
+    for d0 in range(0, p, dstep):
+        pd = min(dstep, p - d0)
+        di, ri = (a.ravel() for a in np.meshgrid(np.arange(d0, d0 + pd), np.arange(r), indexing="ij"))
+        pm = plates[di]
+        sc = 1.0 / np.sqrt(pm)
+        # the first mode's span of each pair, in f; spans the floor clips take the whole grid
+        fa, fb = first[ri, 0] * sc, first[ri, -1] * sc
+        power = np.zeros(di.size)
+        open_ = ~(alone[ri] & (fa >= lo) & (fb <= hi))  # decided by the whole grid
+        cand = np.nonzero(~open_)[0]
+        for runs in _FIRST_MODE_STAGES:
+            for i_a, i_b in runs:
+                if cand.size == 0:
+                    break
+                pts, vals = _shared_run(
+                    first, first_log, second, second_log, i_a, i_b, ri[cand], sc[cand], pm[cand], base, z_static
+                )
+                power[cand] += _gap_power(pts, vals, floor, s.head_f0, s.head_q, nodes)
+            cand = cand[power[cand] <= limit]  # the others exceed target² on a part of their grid: fail
+        open_[cand] = True
+        j = np.nonzero(open_)[0]
+        if j.size:  # the grid about the modes summed, the tails beyond bounded (_tail_bounded_power)
+            low, high = _tail_bounded_power(pm[j], ri[j], unit_pts, unit_log, base, lnw_base, z_static, s)
+            passes = high <= target2 * (1.0 - _VERDICT_MARGIN)
+            out[di[j[passes]], ri[j[passes]]] = True
+            j = j[~passes & (low <= limit)]  # the tails' bounds straddle the target: the whole grid
+        if j.size:
+            total = _shared_grid_power(pm[j], ri[j], unit_pts, unit_log, base, lo, hi, z_static, s, nodes)
+            ok = total <= target2 * (1.0 - _VERDICT_MARGIN)
+            out[di[j[ok]], ri[j[ok]]] = True
+            near = ~ok & (total <= limit)  # within rounding of target²: the full path's own sum
+            if np.any(near):
+                dn, rn = di[j[near]], ri[j[near]]
+                mn = np.repeat(plates[dn, None], n, axis=1)
+                f_n, z_n = _scaled_modes(mn[:, :1], lam[rn], tuple(None if t is None else t[rn] for t in damping))
+                g = _response_grid(f_n, z_n, lo, hi)
+                rms = _gap_rms(g, _log10_response(mn, k[rn], c[rn], eta[rn], g), floor, s.head_f0, s.head_q)
+                out[dn, rn] = rms <= req.target_m
+    return out
+
+
+def _shared_run(first, first_log, second, second_log, i_a, i_b, ri, sc, pm, base, z_static):
+    """Points (B, w) [Hz] and log10|T| (B, w) of the pairs' grids from their first mode's point i_a
+    to its point i_b, sorted (as :func:`_run_points`): the draws' (``ri``) unit-mass first- and
+    second-mode points scaled by ``sc`` = 1/√m with their shared |T|, and the coarse grid's points
+    between, with |T| of plates ``pm`` from the kernel; rows with fewer points end on repeats."""
+    fa, fb = first[ri, i_a] * sc, first[ri, i_b] * sc
+    nb = base.size
+    step = np.log(base[-1] / base[0]) / (nb - 1)
+    j0 = np.clip(np.floor(np.log(fa / base[0]) / step).astype(int) - 1, 0, nb - 1)  # one below, for rounding
+    width = int(np.ceil(np.log(fb / fa).max() / step)) + 4
+    bpts = base[np.clip(j0[:, None] + np.arange(width)[None, :], 0, nb - 1)]
+    bkeep = (bpts >= fa[:, None]) & (bpts <= fb[:, None])
+    wb = int(bkeep.sum(axis=1).max())
+    # only the columns that hold a point inside for some row: the base window's inside is a run
+    bpts = np.take_along_axis(bpts, np.argsort(~bkeep, axis=1, kind="stable")[:, :wb], axis=1)
+    sec = second[ri] * sc[:, None]
+    skeep = (sec >= fa[:, None]) & (sec <= fb[:, None])
+    ws = int(skeep.sum(axis=1).max(initial=0))
+    s0 = np.argmax(skeep, axis=1) if ws else np.zeros(ri.size, dtype=int)
+    scols = np.minimum(s0[:, None] + np.arange(ws)[None, :], max(second.shape[1] - 1, 0))
+    n = z_static[0].shape[1]
+    blog = top_log10_magnitude(pm[:, None] * np.ones(n), tuple(t[ri] for t in z_static), bpts)
+    pts = np.concatenate([first[ri, i_a : i_b + 1] * sc[:, None], np.take_along_axis(sec, scols, axis=1), bpts], axis=1)
+    vals = np.concatenate(
+        [first_log[ri, i_a : i_b + 1], np.take_along_axis(second_log[ri], scols, axis=1), blog], axis=1
+    )
+    keep = (pts >= fa[:, None]) & (pts <= fb[:, None])
+    pts = np.where(keep, pts, fb[:, None])
+    vals = np.where(keep, vals, first_log[ri, i_b : i_b + 1])
+    order = np.argsort(pts, axis=1)
+    return np.take_along_axis(pts, order, axis=1), np.take_along_axis(vals, order, axis=1)
+
+
+#: Points of the coarse grid summed exactly beyond the lowest and the highest mode point in
+#: :func:`_tail_bounded_power` (2.1 in ln f each side); the tails beyond them are bounded.
+_TAIL_POINTS = 6
+#: Segments of the coarse grid per bounded group of a tail (0.35 in ln f), and the part of the
+#: exact sum below which a tail's remainder is left bounded as a whole.
+_TAIL_STEP = 2
+_TAIL_TOLERANCE = 1e-5
+
+
+def _ln_gap_weight(f, floor: FloorSpectrum, head_f0, head_q, nodes=None) -> np.ndarray:
+    """ln(f·S_floor(f)·|H(f)|²) at ``f`` [Hz]: the gap integrand of :func:`_gap_power` without |T|²."""
+    uf, lsf = (np.log(floor.freq_hz), np.log(floor.displacement_psd)) if nodes is None else nodes
+    u = np.log(f)
+    r2 = (f / head_f0) ** 2
+    return np.interp(u, uf, lsf) + u + np.log(r2 * r2 / ((1.0 - r2) ** 2 + r2 / head_q**2))
+
+
+def _tail_bounded_power(pm, ri, unit_pts, unit_log, base, lnw_base, z_static, s: _Settings):
+    """Bounds (low, high) [m²] (B,) on the gap rms² of pairs (plate mass pm, draw ri) on their
+    whole grid (:func:`_shared_grid_power`), from the grid between the coarse grid's
+    :data:`_TAIL_POINTS`-th point below the lowest mode point and the as many-th above the
+    highest, summed exactly, and bounds on the two tails beyond, which hold only coarse-grid
+    points (every mode point lies within f_1·e^{-MODE_REACH} … f_n·e^{MODE_REACH}).
+
+    Without viscous damping |T(f)| = |det K*| / |det(K* − m ω² I)| = ∏_k |μ_k| / |μ_k − m ω²|, μ_k
+    the eigenvalues of the complex stiffness matrix K* = K + j·(ηK) (the chain's top-stage
+    transmissibility is ∏ z_i over the dynamic stiffness determinant, and det K* = ∏ z_i). Each
+    factor grows with ω while m ω² < Re μ_k and falls beyond, and Re μ_k = v^H K v / v^H v lies
+    between the real chain K's extreme eigenvalues m ω_1², m ω_n² (v an eigenvector of K*; v^H K v
+    and v^H (ηK) v are real). So |T| does not decrease below f_1 and does not increase above f_n.
+    A segment's integral Δu·LM(G_a, G_b) (logarithmic mean of G = W·|T|², W the floor × head
+    weight) lies between 0 and Δu·max(W_a, W_b)·max(|T_a|², |T_b|²): the lower tail's sum is at
+    most |T|² at its top point times Σ Δu·max(W_a, W_b) over its segments, the upper tail's at most
+    |T|² at its bottom point times the same sum over its own (W on the coarse grid is fixed in f:
+    prefix and suffix sums computed once). Each tail is taken outward in groups of
+    :data:`_TAIL_STEP` segments, one kernel point a group: a group's sum lies between |T|² at its
+    outer end times Σ Δu·min(W_a, W_b) and |T|² at its inner end times Σ Δu·max(W_a, W_b); what is
+    left of a tail once its bound falls below :data:`_TAIL_TOLERANCE` of the exact part is bounded
+    as a whole (by 0 and |T|² at its inner end times the suffix sum). low: the exact part plus the
+    groups' lower bounds; high: the exact part plus their upper bounds and the remainders'.
+    """
+    n = z_static[0].shape[1]
+    nb = base.size
+    inv = 1.0 / np.sqrt(pm)
+    floor = s.floor
+    assert floor is not None
+    lo, hi = floor.freq_hz[0], floor.freq_hz[-1]
+    # Σ Δu·max(W_a, W_b) over the coarse grid's segments: below point j (prefix) and above it (suffix)
+    du = np.diff(np.log(base))
+    seg = du * np.exp(np.maximum(lnw_base[:-1], lnw_base[1:]))
+    below = np.concatenate([[0.0], np.cumsum(seg)])
+    above = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
+    seg = du * np.exp(np.minimum(lnw_base[:-1], lnw_base[1:]))  # the same with min(W_a, W_b): lower bounds
+    below_min = np.concatenate([[0.0], np.cumsum(seg)])
+    above_min = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
+    step = np.log(base[-1] / base[0]) / (nb - 1)
+    f_low = unit_pts[ri].min(axis=1) * inv
+    f_high = unit_pts[ri].max(axis=1) * inv
+    j_lo = np.clip(np.floor(np.log(f_low / base[0]) / step).astype(int) - _TAIL_POINTS, 0, nb - 1)
+    j_hi = np.clip(np.ceil(np.log(f_high / base[0]) / step).astype(int) + _TAIL_POINTS, 0, nb - 1)
+    # the rounding of the index: the bounds need b[j_lo] ≤ f_low and b[j_hi] ≥ f_high
+    j_lo = np.where((j_lo > 0) & (base[j_lo] > f_low), j_lo - 1, j_lo)
+    j_hi = np.where((j_hi < nb - 1) & (base[j_hi] < f_high), j_hi + 1, j_hi)
+    width = int((j_hi - j_lo).max()) + 1
+    low = np.empty(pm.size)
+    t2_lo = np.empty(pm.size)
+    t2_hi = np.empty(pm.size)
+    rows = max(1, _GAP_BLOCK_POINTS // (width + unit_pts.shape[1]))  # work arrays within cache
+    for b0 in range(0, pm.size, rows):
+        sl = slice(b0, b0 + rows)
+        rr = ri[sl]
+        cols = np.minimum(j_lo[sl, None] + np.arange(width)[None, :], j_hi[sl, None])  # repeats: zero-width
+        bpts = base[cols]
+        blog = top_log10_magnitude(pm[sl, None] * np.ones(n), tuple(t[rr] for t in z_static), bpts)
+        mp = unit_pts[rr] * inv[sl, None]
+        ml = np.where(mp < lo, blog[:, :1], np.where(mp > hi, blog[:, -1:], unit_log[rr]))
+        mp = np.clip(mp, lo, hi)
+        pts = np.concatenate([bpts, mp], axis=1)
+        lng = np.concatenate([lnw_base[cols], _ln_gap_weight(mp, floor, s.head_f0, s.head_q, s.floor_nodes)], axis=1)
+        lng += _TWO_LN10 * np.concatenate([blog, ml], axis=1)
+        order = np.argsort(pts, axis=1)
+        low[sl] = _log_segment_sum(
+            np.log(np.take_along_axis(pts, order, axis=1)), np.take_along_axis(lng, order, axis=1)
+        )
+        t2_lo[sl] = np.exp(_TWO_LN10 * blog[:, 0])  # |T|² at the lower tail's top, the upper tail's bottom
+        t2_hi[sl] = np.exp(_TWO_LN10 * blog[np.arange(rr.size), j_hi[sl] - j_lo[sl]])
+    # each tail in groups of _TAIL_STEP segments, outward, a group bounded by |T|² at its inner end
+    # (one kernel point a group), until what is left of the tail is bounded by _TAIL_TOLERANCE × low
+    exact = low.copy()
+    high = low.copy()
+    for t2, j, sums, sums_min, out_step in (
+        (t2_lo, j_lo.copy(), below, below_min, -_TAIL_STEP),
+        (t2_hi, j_hi.copy(), above, above_min, _TAIL_STEP),
+    ):
+        live = np.arange(pm.size)
+        while live.size:
+            rest = t2[live] * sums[j[live]]  # the whole remaining tail beyond point j
+            done = rest <= _TAIL_TOLERANCE * exact[live]
+            high[live[done]] += rest[done]
+            live = live[~done]
+            if live.size == 0:
+                break
+            nxt = np.clip(j[live] + out_step, 0, nb - 1)
+            high[live] += t2[live] * np.abs(sums[j[live]] - sums[nxt])  # the group between j and nxt
+            t2[live] = np.exp(
+                _TWO_LN10
+                * top_log10_magnitude(
+                    pm[live, None] * np.ones(n), tuple(t[ri[live]] for t in z_static), base[nxt][:, None]
+                )[:, 0]
+            )
+            low[live] += t2[live] * np.abs(sums_min[j[live]] - sums_min[nxt])  # |T|² at its outer end
+            j[live] = nxt
+    return low, high
+
+
+def _log_segment_sum(u, ln_g) -> np.ndarray:
+    """Σ Δu·LM(G_a, G_b) (B,) over the rows' sorted points u = ln f with ln G: the rule of
+    :func:`_gap_power` (its fast path's last lines), in blocks that stay in cache."""
+    b, m = u.shape
+    out = np.empty(b)
+    rows = max(1, _GAP_BLOCK_POINTS // max(m, 1))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        for r0 in range(0, b, rows):
+            uu, lg = u[r0 : r0 + rows], ln_g[r0 : r0 + rows]
+            du = np.diff(uu, axis=1)
+            d = np.abs(np.diff(lg, axis=1))
+            top = np.maximum(lg[:, :-1], lg[:, 1:])
+            small = d < 1e-8
+            factor = np.where(small, 1.0 - 0.5 * d, -np.expm1(-d) / np.where(small, 1.0, d))
+            out[r0 : r0 + rows] = (du * np.exp(top) * factor).sum(axis=1)
+    return out
+
+
+def _shared_grid_power(pm, ri, unit_pts, unit_log, base, lo, hi, z_static, s: _Settings, nodes) -> np.ndarray:
+    """Gap rms² [m²] (B,) of pairs (plate mass pm (B,), draw ri (B,)) on their whole grid: the
+    coarse grid (|T| by the kernel) and the draw's unit-mass mode points over √m (|T| shared;
+    points the floor's range clips take the value at its end, a zero-width segment's)."""
+    n = z_static[0].shape[1]
+    inv = 1.0 / np.sqrt(pm)
+    floor = s.floor
+    assert floor is not None
+    out = np.empty(pm.size)
+    rows = max(1, _BLOCK_POINTS // (base.size * n))
+    for b0 in range(0, pm.size, rows):
+        sl = slice(b0, b0 + rows)
+        rr = ri[sl]
+        m = pm[sl, None] * np.ones(n)
+        blog = top_log10_magnitude(m, tuple(t[rr] for t in z_static), np.broadcast_to(base, (rr.size, base.size)))
+        mp = unit_pts[rr] * inv[sl, None]
+        ml = unit_log[rr]
+        ml = np.where(mp < lo, blog[:, :1], np.where(mp > hi, blog[:, -1:], ml))
+        pts = np.concatenate([base[None].repeat(rr.size, axis=0), np.clip(mp, lo, hi)], axis=1)
+        vals = np.concatenate([blog, ml], axis=1)
+        order = np.argsort(pts, axis=1)
+        out[sl] = _gap_power(
+            np.take_along_axis(pts, order, axis=1),
+            np.take_along_axis(vals, order, axis=1),
+            floor,
+            s.head_f0,
+            s.head_q,
+            nodes,
+        )
+    return out
 
 
 #: Points of one part of the rest of a grid in :func:`_gap_verdicts` (about one mode's).

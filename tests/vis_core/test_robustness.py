@@ -413,3 +413,172 @@ def test_equal_mass_modes_are_shared_bit_for_bit_and_agree_with_the_general_solv
         np.testing.assert_allclose(z_rows, z_gen, rtol=1e-8, atol=1e-14)  # ratios of projections
         ref = vc.natural_frequencies(vc.Stack(m[150], tiled[0][150], tiled[1][150], tiled[2][150]))
         np.testing.assert_allclose(f_rows[150], ref, rtol=1e-10)
+
+
+def _hysteretic_draws(seed, rows, n):
+    from vis_core import robustness as rb
+
+    rubber = vc.MATERIALS["viton_ligo_hysteretic"]
+    fk, fd = rb._chunk_factors(ParameterSpread(10, 20), seed, 0, rows, 8)
+    return rubber.stiffness * fk[:, :n], rubber.damping * fd[:, :n], rubber.loss_factor * fd[:, :n]
+
+
+def test_hysteretic_response_is_a_function_of_f_sqrt_m():
+    """Without viscous damping the kernel sees masses and frequency only through M·ω²: |T| of equal
+    plates m at f is |T| of unit plates at f·√m (what lets the search share one kernel call per draw
+    among all designs); and it is ∏|μ_k|/|μ_k − mω²| over the eigenvalues μ_k of K + j·ηK, checked
+    against mpmath's eigenvalues at 30 digits."""
+    import mpmath
+
+    from vis_core import robustness as rb
+
+    for n in (1, 3, 8):
+        k, c, eta = _hysteretic_draws(11, 30, n)
+        x = np.geomspace(3.0, 900.0, 50)[None, :] * np.ones((30, 1))  # unit-mass frequencies [Hz]
+        unit = rb._log10_response(np.ones(n), k, c, eta, x)
+        for m in (0.01, 0.37, 1.9):
+            got = rb._log10_response(np.full(n, m), k, c, eta, x / np.sqrt(m))
+            # M·ω² agrees to a few ulp; |T| amplifies that by ≤ 1/η near a mode: 1e-12 in log10 is ample
+            np.testing.assert_allclose(got, unit, rtol=0, atol=1e-12)
+        mpmath.mp.dps = 30
+        for row in (0, 17):
+            kc = mpmath.matrix(n, n)
+            for i in range(n):
+                zi = mpmath.mpf(k[row, i]) * (1 + 1j * mpmath.mpf(eta[row, i]))
+                kc[i, i] += zi
+                if i + 1 < n:
+                    zu = mpmath.mpf(k[row, i + 1]) * (1 + 1j * mpmath.mpf(eta[row, i + 1]))
+                    kc[i, i] += zu
+                    kc[i, i + 1] = kc[i + 1, i] = -zu
+            mu = mpmath.eig(kc, left=False, right=False)
+            for f in (5.0, 60.0, 400.0):
+                s2 = (2 * mpmath.pi * f) ** 2
+                ref = sum(mpmath.log10(abs(m_) / abs(m_ - s2)) for m_ in mu)
+                assert abs(float(ref) - rb._log10_response(np.ones(n), k[row : row + 1], c[row : row + 1],
+                                                           eta[row : row + 1], np.array([[f]]))[0, 0]) < 1e-12
+
+
+def test_hysteretic_response_is_monotone_outside_the_modes():
+    """The tails' bounds of the search rest on |T| not decreasing below f_1 and not increasing above
+    f_n (Re μ_k lies between the real chain's extreme eigenvalues): on a fine grid, for random draws."""
+    from vis_core import robustness as rb
+
+    for n in (1, 2, 5, 8):
+        k, c, eta = _hysteretic_draws(12, 40, n)
+        lam = rb._unit_modes(k, c, eta, damping_ratios=False)[0]
+        f1, fn = np.sqrt(lam[:, :1]) / (2 * np.pi), np.sqrt(lam[:, -1:]) / (2 * np.pi)
+        t = np.linspace(0.0, 1.0, 400)[None, :]
+        below = f1 * np.exp(-8.0 * (1.0 - t))  # up to f_1
+        above = fn * np.exp(8.0 * t)  # from f_n
+        lb = rb._log10_response(np.ones(n), k, c, eta, below)
+        la = rb._log10_response(np.ones(n), k, c, eta, above)
+        assert np.all(np.diff(lb, axis=1) >= -1e-13)  # rounding of log10 values near 0 dB
+        assert np.all(np.diff(la, axis=1) <= 1e-13)
+        assert np.all(np.diff(la, axis=1)[:, -100:] < 0)  # strictly falling: the check can fail
+
+
+def test_tail_bounds_enclose_the_whole_grid_sum():
+    """The search's rest stage bounds a pair's gap rms² by its grid about the modes summed exactly
+    and the two tails bounded (robustness._tail_bounded_power): low ≤ the whole grid's sum ≤ high,
+    on random draws, plate masses and stage counts, with the floor's whole range and a floor that
+    clips the modes; and the bounds are tight enough to decide (high/low − 1 below 2 % for the
+    VC-C floor) — and not exact (high > low where tails remain)."""
+    from vis_core import robustness as rb
+
+    vcc = vc.criterion_spectrum("VC-C")
+    narrow = vc.FloorSpectrum(vcc.freq_hz[400:1400], vcc.displacement_psd[400:1400], "VC-C 3.6–600 Hz")
+    for floor in (vcc, narrow):
+        req = GapNoiseRequirement(floor, 8000.0, 10.0, 4e-12)
+        _, s = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
+        lo, hi = floor.freq_hz[0], floor.freq_hz[-1]
+        base = rb._base_points(lo, hi, 1)[0]
+        lnw = rb._ln_gap_weight(base, floor, 8000.0, 10.0, s.floor_nodes)
+        for n in (1, 2, 4, 8):
+            k, c, eta = _hysteretic_draws(13 + n, 60, n)
+            lam, damping = rb._unit_modes(k, c, eta)
+            f_u, z_u = rb._scaled_modes(np.ones((60, 1)), lam, damping)
+            pts = rb._mode_points(f_u, z_u, 0.0, np.inf)
+            log_u = rb._log10_response(np.ones(n), k, c, eta, pts)
+            z_static = rb.element_stiffness(k, c, eta, rb._ONE)[:1]
+            pm = np.geomspace(0.004, 3.0, 60)[np.random.default_rng(n).permutation(60)]
+            ri = np.arange(60)
+            low, high = rb._tail_bounded_power(pm, ri, pts, log_u, base, lnw, z_static, s)
+            whole = rb._shared_grid_power(pm, ri, pts, log_u, base, lo, hi, z_static, s, s.floor_nodes)
+            # the reference: each pair's own grid and kernel call (robustness._chunk_metrics' sum)
+            m = np.repeat(pm[:, None], n, axis=1)
+            f_m, z_m = rb._scaled_modes(pm[:, None], lam, damping)
+            g = rb._response_grid(f_m, z_m, lo, hi)
+            ref = rb._gap_power(g, rb._log10_response(m, k, c, eta, g), floor, 8000.0, 10.0)
+            np.testing.assert_allclose(whole, ref, rtol=1e-11)  # shared values: the same sum to rounding
+            assert np.all(low <= ref * (1 + 1e-11)) and np.all(ref <= high * (1 + 1e-11))
+            if floor is vcc:  # one stage: its tails carry ≈ 3 % of the sum and fall slowest (11 % measured)
+                assert np.all(high / low - 1 < (0.15 if n == 1 else 0.01))  # 0.2 % measured for n ≥ 2
+            assert np.any(high > low * (1 + 1e-6))
+
+
+def test_hysteretic_search_verdicts_are_the_full_grids():
+    """The search's path for hysteretic plates of equal mass (one unit-mass kernel call per draw
+    shared by every design, the first mode's span first, then bounded tails, then the whole grid,
+    then the full path's own sum within the margin) gives robustness._chunk_metrics' verdicts, pair
+    for pair: at targets where most pairs fail, most pass, and at a pair's own rms (the margin)."""
+    from vis_core import robustness as rb
+
+    vcc = vc.criterion_spectrum("VC-C")
+    narrow = vc.FloorSpectrum(vcc.freq_hz[400:1400], vcc.displacement_psd[400:1400], "VC-C 3.6–600 Hz")
+    plates = np.geomspace(0.005, 2.0, 9)
+    seen = set()
+    for n in (1, 3, 6):
+        k, c, eta = _hysteretic_draws(20 + n, 80, n)
+        m = np.repeat(np.repeat(plates[:, None], n, axis=1), 80, axis=0)
+        tiled = tuple(np.tile(a, (9, 1)) for a in (k, c, eta))
+        for floor in (vcc, narrow):
+            _, s0 = rb._requirement_and_settings(GapNoiseRequirement(floor, 8000.0, 10.0, 4e-12), None, 8000.0,
+                                                 10.0, None, ())
+            rms = rb._chunk_metrics(m, *tiled, s0)["gap_rms_m"]
+            for target in (np.quantile(rms, 0.1), np.quantile(rms, 0.6), rms[37], np.nextafter(rms[37], 0.0)):
+                _, s = rb._requirement_and_settings(GapNoiseRequirement(floor, 8000.0, 10.0, float(target)), None,
+                                                    8000.0, 10.0, None, ())
+                got = rb._hysteretic_gap_verdicts(plates, k, c, eta, s)
+                want = (rms <= target).reshape(9, 80)
+                np.testing.assert_array_equal(got, want)
+                seen.update(np.unique(got).tolist())
+    assert seen == {False, True}
+
+
+def test_floor_log_nodes_give_the_same_interpolant():
+    """The search's partial sums interpolate the floor on fewer nodes (robustness._floor_log_nodes):
+    the same log–log interpolant to 1e-13 at random points, for the criteria (a power law: two nodes
+    left) and for a measured-like floor with kinks (nearly all kept; a kink is never dropped)."""
+    from vis_core import robustness as rb
+
+    rng = np.random.default_rng(7)
+    f = np.geomspace(0.5, 2e4, 3000)
+    walk = np.exp(np.cumsum(rng.normal(0, 0.05, f.size)))
+    walk[1000:2000] = walk[1000] * (f[1000:2000] / f[1000]) ** -2.0  # a power-law stretch in between
+    walk[2000:] *= walk[1999] / walk[2000]
+    floors = [vc.criterion_spectrum(name) for name in ("VC-A", "VC-C", "VC-G")]
+    floors.append(vc.FloorSpectrum(f, walk * 1e-16, "measured-like"))
+    for fl in floors:
+        u, ls = rb._floor_log_nodes(fl)
+        x = rng.uniform(np.log(fl.freq_hz[0]), np.log(fl.freq_hz[-1]), 20000)
+        ref = np.interp(x, np.log(fl.freq_hz), np.log(fl.displacement_psd))
+        assert np.max(np.abs(np.interp(x, u, ls) - ref)) < 1e-12  # 1e-13 at the nodes, rounding between
+        assert u[0] == np.log(fl.freq_hz[0]) and u[-1] == np.log(fl.freq_hz[-1])
+    assert rb._floor_log_nodes(floors[1])[0].size == 2
+    kept = rb._floor_log_nodes(floors[-1])[0].size
+    assert 1900 < kept < 2100  # the random walk's nodes kept, the power-law stretch's dropped
+
+
+def test_gap_power_blocks_give_the_same_numbers():
+    """_gap_power works through its rows in blocks that fit in cache: row for row the same numbers
+    as one row at a time (bit for bit: the same operations on each row)."""
+    from vis_core import robustness as rb
+
+    floor = vc.criterion_spectrum("VC-C")
+    rng = np.random.default_rng(5)
+    grid = np.sort(np.exp(rng.uniform(np.log(0.5), np.log(2e4), (1500, 90))), axis=1)
+    log_t = rng.normal(0, 2, grid.shape)
+    whole = rb._gap_power(grid, log_t, floor, 8000.0, 10.0)
+    assert grid.size > 2 * rb._GAP_BLOCK_POINTS  # several blocks
+    one = np.array([rb._gap_power(grid[i : i + 1], log_t[i : i + 1], floor, 8000.0, 10.0)[0] for i in range(1500)])
+    np.testing.assert_array_equal(whole, one)
