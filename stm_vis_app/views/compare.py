@@ -42,6 +42,12 @@ CSS = """
   .pc th, .pc td { padding: 2px 5px; }
   .pc tbody th, .pc thead th:first-child { position: sticky; left: 0; background: #fff; z-index: 1; }
   .pc caption { position: sticky; left: 0; white-space: normal; max-width: calc(100vw - 56px); }
+  /* row names wrap (two pins then fit a 390 px screen without scrolling), and a section's title
+     stays in the visible part of a table that scrolls, wrapped, instead of running past its edge */
+  .pc tbody tr:not(.sect) th { white-space: normal; min-width: 84px; max-width: 104px; }
+  .pc tr.sect th { position: static; }
+  .pc tr.sect th span { position: sticky; left: 5px; display: inline-block; white-space: normal;
+                        max-width: calc(100vw - 66px); }
 }
 """
 
@@ -169,7 +175,7 @@ def compare_html(columns: list[DesignNumbers], rows: list[Row], *, caption: str 
     body = []
     for r in rows:
         if r.section:
-            body.append(f'<tr class="sect"><th scope="rowgroup" colspan="{len(columns) + 1}">{esc(r.label)}</th></tr>')
+            body.append(f'<tr class="sect"><th scope="rowgroup" colspan="{len(columns) + 1}"><span>{esc(r.label)}</span></th></tr>')
         else:
             body.append(f'<tr><th scope="row">{esc(r.label)}</th>' + "".join(f"<td>{esc(c)}</td>" for c in r.cells) + "</tr>")
     cap = f"<caption>{esc(caption)}</caption>" if caption else ""

@@ -36,7 +36,8 @@ def design_later(views: dict, session) -> list:
         pn.Card(views["sag"].panel(), title="Static sag: how far the plates above compress each rubber element", **CARD),
         responsive_row(
             pn.Card(views["surface"].panel(), title="Surface (Fig. 4): top stage over K and f; drag to rotate", **CARD),
-            pn.Card(views["map"].panel(), title="Map: the same data; tap a K to see its curve above", **CARD),
+            pn.Card(views["map"].panel(), title="Map: the same data; the white line is the main peak; tap a K to see its curve above",
+                    **CARD),
         ),
         responsive_row(
             pn.Card(peaks.plot_pane, title="Peak trend (Fig. 5)", **CARD),

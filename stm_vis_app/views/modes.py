@@ -26,13 +26,19 @@ SHAPES_SHOWN = 6
 #: |ζ| below this is the eigen-solver's rounding of an undamped mode (~1e-16), shown as 0.
 ZETA_ROUNDING = 1e-12
 SHAPE_COLORS = ["#1f3b73", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"]
+#: The legend sits under the plot in rows of this many entries ("6: 1.23 kHz" is ~80 px at 9 pt,
+#: so three fit a phone's ~350 px card). Beside the plot it left the curves ~170 px of a phone's
+#: card; inside, it would cover the shapes, which span the whole x range.
+LEGEND_COLUMNS = 3
+#: The figure's height [px]: a 300 px plot frame region plus the legend's two rows under it.
+FIG_HEIGHT = 350
 
 CSS = """
 .mt { font-family: system-ui, sans-serif; font-size: 12px; border-collapse: collapse; width: 100%; }
 .mt th, .mt td { padding: 2px 6px; border-bottom: 1px solid #eaeef2; text-align: right; white-space: nowrap; }
 .mt th { color: #57606a; font-weight: 600; } .mt td:first-child, .mt th:first-child { text-align: left; }
 .mt-note { font-family: system-ui, sans-serif; font-size: 11px; color: #57606a; margin-top: 4px; }
-.mt-wrap { max-height: 260px; overflow-y: auto; }
+.mt-wrap { max-height: 290px; overflow-y: auto; }  /* 12 modes in sight (~21 px a row); more scroll */
 @media (max-width: 760px) { .mt { font-size: 11px; } .mt th, .mt td { padding: 2px 3px; } }
 """
 
@@ -95,7 +101,7 @@ class ModesView(View):
         super().__init__(session)
         self.table = pn.pane.HTML("", css_classes=["table-modes"], stylesheets=[CSS], sizing_mode="stretch_width")
         self.sources = [ColumnDataSource(data=dict(x=[], stage=[]), name=f"modes-shape-src-{i}") for i in range(SHAPES_SHOWN)]
-        fig = figure(name="modes-fig", height=300, sizing_mode="stretch_width", tools="pan,box_zoom,reset,save",
+        fig = figure(name="modes-fig", css_classes=["plot-modes-fig"], height=FIG_HEIGHT, sizing_mode="stretch_width", tools="pan,box_zoom,reset,save",
                      x_axis_label="relative displacement (largest = 1)", y_axis_label="stage (0 = floor)",
                      toolbar_location="right", min_border_left=60)
         fig.title.text = "Mode shapes: how each plate moves"
@@ -109,8 +115,9 @@ class ModesView(View):
             items.append(LegendItem(label="", renderers=[line], visible=False))
         self.markers = [r for r in fig.renderers if r not in self.lines]
         self.legend_items = items
-        fig.add_layout(Legend(items=items, location="top_left", click_policy="hide", label_text_font_size="9pt",
-                              background_fill_alpha=0.8, spacing=0, padding=4), "right")
+        fig.add_layout(Legend(items=items, name="modes-legend", location="center", orientation="horizontal",
+                              ncols=LEGEND_COLUMNS, click_policy="hide", label_text_font_size="9pt", border_line_alpha=0,
+                              spacing=2, padding=2, margin=2), "below")
         fig.add_tools(HoverTool(renderers=self.lines, tooltips=[("mode", "$name"), ("stage", "@stage"),
                                                                 ("displacement", "@x{0.000}")]))
         fig.x_range.start, fig.x_range.end = -1.15, 1.15

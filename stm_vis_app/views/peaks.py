@@ -25,6 +25,13 @@ from stm_vis_app.views.registry import View, register_view
 MAX_DAMPINGS = 6
 COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
 ROMAN = ["I", "II", "III", "IV", "V", "VI"]
+#: The plot frame's height [px]; the legend goes under it, one row per C (~18 px each at 9 pt):
+#: inside the frame it covered the points of the low-K, high-f corner whenever the design moved
+#: them there, and beside it would leave a phone's card a ~100 px plot. One column, because the
+#: longest entry ("III: C = 100: f = 0.0428·K^0.651", ~220 px) leaves no room for a second on a
+#: phone.
+FRAME_HEIGHT = 380
+LEGEND_ROW_PX = 18
 
 TABLE_CSS = """
 .pt { font-family: system-ui, sans-serif; font-size: 12px; width: 100%; border-collapse: collapse; }
@@ -32,6 +39,15 @@ TABLE_CSS = """
 .pt th { color: #57606a; font-weight: 600; } .pt .num { text-align: right; font-variant-numeric: tabular-nums; }
 @media (max-width: 760px) {  /* a phone: the table fits the screen, headers wrap, numbers do not */
   .pt { font-size: 10.5px; } .pt th, .pt td { padding: 2px 2px; } .pt .num { white-space: nowrap; }
+  /* Eq. 8's table: one block per claim, each cell a line named by its column (as columns, the
+     notes got a ~100 px column and the table grew 1300 px tall) */
+  .pt.peaks-paper, .pt.peaks-paper tbody, .pt.peaks-paper tr, .pt.peaks-paper td { display: block; width: auto; }
+  .pt.peaks-paper tr:first-child { display: none; }
+  .pt.peaks-paper tr { border-bottom: 1px solid #d0d7de; padding: 3px 0; }
+  .pt.peaks-paper td { border: 0; padding: 1px 2px; font-size: 11.5px; }
+  .pt.peaks-paper td:empty { display: none; }
+  .pt.peaks-paper td::before { content: attr(data-label) ": "; color: #57606a; font-weight: 600; }
+  .pt.peaks-paper td:first-child { font-weight: 600; } .pt.peaks-paper td:first-child::before { content: none; }
 }
 """
 
@@ -62,8 +78,9 @@ def html_table(rows: list[dict], css_class: str, num=()) -> str:
     if not rows:
         return ""
     head = "".join(f"<th>{html.escape(k)}</th>" for k in rows[0])
-    body = "".join("<tr>" + "".join(f"<td class='{'num' if k in num else ''}'>{html.escape(str(v))}</td>"
-                                    for k, v in r.items()) + "</tr>" for r in rows)
+    # data-label: the column's name, which a phone shows before each cell (TABLE_CSS)
+    body = "".join("<tr>" + "".join(f"<td class='{'num' if k in num else ''}' data-label='{html.escape(k, quote=True)}'>"
+                                    f"{html.escape(str(v))}</td>" for k, v in r.items()) + "</tr>" for r in rows)
     return f"<table class='pt {css_class}'><tr>{head}</tr>{body}</table>"
 
 
@@ -112,7 +129,8 @@ class PeaksView(View):
     def __init__(self, session):
         super().__init__(session)
         self.fig = figure(
-            name="peaks-fig", css_classes=["plot-peaks-fig"], x_axis_type="log", y_axis_type="log", height=430,
+            name="peaks-fig", css_classes=["plot-peaks-fig"], x_axis_type="log", y_axis_type="log",
+            height=FRAME_HEIGHT + 3 * LEGEND_ROW_PX + 16,
             sizing_mode="stretch_width", x_axis_label="K [N/m]", y_axis_label="main-peak frequency f_M [Hz]",
             title="Main peak vs K (current n, M)", tools="pan,wheel_zoom,box_zoom,reset,save", min_border_left=70)
         self.fig.toolbar.logo = None
@@ -126,9 +144,12 @@ class PeaksView(View):
             line = self.fig.line("k", "f", source=self.fit_src[i], color=COLORS[i], line_width=1.8, visible=False)
             self.points.append(p)
             self.lines.append(line)
-            items.append(LegendItem(label=value(""), renderers=[p], visible=False))
+            items.append(LegendItem(label=value(""), renderers=[p, line], visible=False))  # a dot on its fit line
         self.legend_items = items
-        self.fig.add_layout(Legend(items=items, location="top_left", label_text_font_size="9pt", background_fill_alpha=0.8))
+        self.legend = Legend(items=items, name="peaks-legend", location="top_left", orientation="vertical",
+                             label_text_font_size="9pt", border_line_alpha=0, spacing=0, padding=2, margin=4,
+                             label_height=LEGEND_ROW_PX - 2, glyph_height=LEGEND_ROW_PX - 2)
+        self.fig.add_layout(self.legend, "below")
         self.fig.add_tools(HoverTool(renderers=self.points, tooltips=[("K", "@k{0.[000]a} N/m"), ("f_M", "@f{0,0.[00]} Hz")]))
         self.plot_pane = pn.pane.Bokeh(self.fig, css_classes=["plot-peaks"], sizing_mode="stretch_width")
         self.paper_pane = pn.pane.HTML(html_table(paper_rows(), "peaks-paper"), css_classes=["table-peaks"],
@@ -158,4 +179,8 @@ class PeaksView(View):
                 self.fit_src[i].data = empty
                 self.points[i].visible = self.lines[i].visible = False
                 self.legend_items[i].visible = False
+        # the legend's rows come out of the figure's height: the frame keeps FRAME_HEIGHT
+        height = FRAME_HEIGHT + len(trend.dampings) * LEGEND_ROW_PX + 16
+        if self.fig.height != height:
+            self.fig.height = height
         self.current_pane.object = html_table(current_rows(trend), "peaks-current", num=NUMERIC)

@@ -35,6 +35,10 @@ FLOOR_DB = -200.0
 #: The least span of the colour scale [dB], for a surface whose top is itself near or below the floor
 #: (a frequency range far above every resonance).
 MIN_SPAN_DB = 100.0
+#: The map's title: short enough for a phone's ~250 px plot frame (a Bokeh title does not wrap: the
+#: former "Top stage dB; tap to pick K (white line: main peak)" was cut there). The card's title,
+#: which wraps, says what the white line is and what a tap does (stm_vis_app/views/design_tab.py).
+MAP_TITLE = "Top stage gain [dB]"
 
 
 @dataclass(frozen=True)
@@ -112,7 +116,7 @@ class MapView(View):
             name="map-fig", css_classes=["plot-map-fig"], x_axis_type="log", y_axis_type="log", height=460,
             sizing_mode="stretch_width", x_range=Range1d(lo, hi), y_range=Range1d(klo, khi),
             tools="tap,pan,wheel_zoom,box_zoom,reset,save", x_axis_label="frequency [Hz]", y_axis_label="K [N/m]",
-            title="Top stage dB; tap to pick K (white line: main peak)", min_border_left=70)
+            title=MAP_TITLE, min_border_left=70)
         self.map.toolbar.logo = None
         self.image_src = ColumnDataSource(
             data=dict(image=[np.full((1, 1), NAN_CODE, dtype=np.uint16)], x=[lo], y=[klo], dw=[hi - lo], dh=[khi - klo],

@@ -1,0 +1,210 @@
+"""The design tab's other views (modes, sag, 3D surface, map, peak trend, Eq. 8 table, designs side
+by side) at every size of screen: a phone (390×844, mobile emulation), a 1024×768 laptop and a
+1400×900 desktop. No legend over the data or beside a plot that a phone's card cannot spare, no
+title longer than its plot, no clipped word, no table squeezed into a strip, no 3D tick label cut
+at the card's edge.
+
+Each screen is a fresh session opened at the paper's Fig. 5 case (its peak trend has the three C
+lines of Eq. 8, the longest legend). What a plot draws on its canvas is read from BokehJS's own
+layout (the frame, the legend's box) and measured with the canvas's own font metrics.
+"""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from stm_vis_testkit import browser as bh
+from tests.browser.test_browser_layout import BEYOND_JS, DESKTOP, LAPTOP, PHONE, clipped, open_at
+
+pytestmark = pytest.mark.browser
+
+SCREENS = {"phone": (PHONE, True), "laptop": (LAPTOP, False), "desktop": (DESKTOP, False)}
+
+#: Bokeh figures of these views, by model name.
+FIGURES = ("modes-fig", "peaks-fig", "map-fig")
+
+#: A Bokeh figure's layout as BokehJS drew it (canvas px): the whole plot, its data frame, its
+#: legends' boxes and where they sit, and the title's width in the title's own font.
+PLOT_JS = """
+(name) => { let m = null;
+  for (const d of Bokeh.documents) for (const x of d._all_models.values()) if (x.name === name) m = x;
+  if (!m) return null;
+  const v = Bokeh.index.find_one(m);
+  if (!v) return null;
+  const box = (b) => ({left: b.left, right: b.right, top: b.top, bottom: b.bottom, width: b.width, height: b.height});
+  const legends = [];
+  for (const side of ['center', 'left', 'right', 'above', 'below'])
+    for (const r of m[side]) if (r.type === 'Legend') {
+      const lv = Bokeh.index.find_one(r);
+      const shown = r.items.filter((i) => i.visible).length;
+      legends.push({side, visible: r.visible, items: shown, box: lv ? box(lv.bbox) : null});
+    }
+  const t = m.title;
+  const ctx = document.createElement('canvas').getContext('2d');
+  ctx.font = `${t.text_font_style} ${t.text_font_size} ${t.text_font}`;
+  return {plot: box(v.bbox), frame: box(v.frame.bbox), legends, title: t.text, title_width: ctx.measureText(t.text).width};
+}
+"""
+
+
+def _wait_for_design_views(page) -> None:
+    """The design tab's later views are built after the first paint: wait until they are drawn."""
+    for sel in (".plot-modes-fig", ".plot-peaks-fig", ".plot-map-fig", ".table-peaks", ".card-sag"):
+        page.locator(sel).first.wait_for(state="visible")
+    page.wait_for_function(
+        """() => { const g = window.__stmDeepQuery('.js-plotly-plot');
+                   return g && g.data && g.data[0] && g.data[0].z && g.data[0].z.length > 0; }""", polling=100)
+    bh.wait_for_quiet(page, quiet_ms=500)
+
+
+@pytest.fixture(scope="module")
+def screens(browser, dashboard_server):
+    opened = {}
+    try:
+        for key, (viewport, mobile) in SCREENS.items():
+            ctx, page, console = open_at(browser, dashboard_server, viewport, mobile=mobile, case="fig5")
+            opened[key] = (ctx, page, console)
+            _wait_for_design_views(page)
+        yield {k: v[1] for k, v in opened.items()}
+        for key, (_ctx, _page, console) in opened.items():
+            assert console.errors() == [], (key, console.errors())
+    finally:
+        for ctx, _page, _console in opened.values():
+            ctx.close()
+
+
+def plot_layout(page, name: str) -> dict:
+    page.locator(f".plot-{name}").first.scroll_into_view_if_needed()
+    layout = page.evaluate(PLOT_JS, name)
+    assert layout is not None, f"no drawn figure named {name!r}"
+    return layout
+
+
+@pytest.mark.parametrize("screen", list(SCREENS))
+def test_legends_sit_under_their_plots_and_leave_the_data_alone(screens, screen):
+    page = screens[screen]
+    for name in ("modes-fig", "peaks-fig"):
+        lay = plot_layout(page, name)
+        frame, plot = lay["frame"], lay["plot"]
+        [legend] = lay["legends"]
+        assert legend["side"] == "below" and legend["visible"] and legend["items"] >= 3, (name, legend)
+        box = legend["box"]
+        # under the data frame (not over the curves, the points or the axis labels beside them) ...
+        assert box["top"] >= frame["bottom"], (name, box, frame)
+        # ... and every entry inside the plot: a legend wider than the card would be cut
+        assert box["left"] >= plot["left"] - 0.5 and box["right"] <= plot["right"] + 0.5, (name, box, plot)
+        assert box["bottom"] <= plot["bottom"] + 0.5, (name, box, plot)
+        # The data get the plot's width but for the axis labels and the toolbar: on the phone the
+        # legend beside the mode shapes left the frame 170 of 370 px (46 %); without it the frame is
+        # ~270 px (73 %: 60 px of y labels, 30 px of toolbar). 65 % fails the former layout.
+        assert frame["width"] >= 0.65 * plot["width"], (name, screen, frame, plot)
+
+
+@pytest.mark.parametrize("screen", list(SCREENS))
+def test_plot_titles_fit_their_plots(screens, screen):
+    # A Bokeh title does not wrap: one wider than the frame ran under the toolbar and was cut
+    # ("Top stage dB; tap to pick K (white line: main pea" on a phone).
+    page = screens[screen]
+    for name in FIGURES:
+        lay = plot_layout(page, name)
+        assert lay["title"] and lay["title_width"] <= lay["frame"]["width"], (name, screen, lay["title"],
+                                                                             lay["title_width"], lay["frame"])
+
+
+def test_phone_eq8_table_gives_each_note_the_screens_width(screens):
+    # As columns, the notes had ~100 px and the table grew 1300 px tall; on a phone each claim
+    # is a block and each cell a line named by its column.
+    page = screens["phone"]
+    host = page.locator(".table-peaks").first
+    host.scroll_into_view_if_needed()
+    cells = host.evaluate("""(h) => { const root = h.shadowRoot || h; const t = root.querySelector('table.peaks-paper');
+      const notes = [...t.querySelectorAll('td[data-label^="why"]')].filter((td) => td.textContent.trim());
+      const before = notes.length ? getComputedStyle(notes[0], '::before').content : '';
+      return {table: t.getBoundingClientRect().width, scroll: t.scrollWidth, client: t.clientWidth,
+              notes: notes.map((td) => td.getBoundingClientRect().width), before,
+              header: getComputedStyle(t.querySelector('tr')).display}; }""")
+    assert len(cells["notes"]) >= 3, cells
+    # 90 %: the block's own 2 px padding on each side of a ~350 px table
+    assert min(cells["notes"]) >= 0.9 * cells["table"], cells
+    assert cells["scroll"] <= cells["client"] + 1, cells
+    assert cells["header"] == "none" and "why they differ" in cells["before"], cells
+
+
+def test_wider_screens_keep_eq8_as_a_table(screens):
+    for screen in ("laptop", "desktop"):
+        host = screens[screen].locator(".table-peaks").first
+        header = host.evaluate("(h) => getComputedStyle((h.shadowRoot || h).querySelector('table.peaks-paper tr')).display")
+        assert header == "table-row", (screen, header)
+
+
+@pytest.mark.parametrize("screen", list(SCREENS))
+def test_design_tab_views_show_no_clipped_words_and_stay_on_screen(screens, screen):
+    page = screens[screen]
+    for sel in (".table-modes", ".card-sag", ".table-peaks", ".table-peaks-current"):
+        page.locator(sel).first.scroll_into_view_if_needed()
+        assert clipped(page, sel) == [], (screen, sel)
+    widths = page.evaluate(BEYOND_JS, [])
+    assert widths["scroll"] <= widths["client"] and widths["beyond"] == [], (screen, widths)
+
+
+def _scene_png(page) -> bytes:
+    host = page.locator(".plot-surface3d").first
+    host.scroll_into_view_if_needed()
+    bh.settle_for_screenshot(page)
+    host.scroll_into_view_if_needed()
+    return host.screenshot(animations="disabled", caret="hide")
+
+
+@pytest.mark.parametrize("screen", ["phone", "laptop"])
+def test_3d_scene_draws_nothing_up_to_the_cards_edges(screens, screen):
+    # A tick label or axis title cut at the card's edge leaves its pixels in the card's first or
+    # last columns; a scene that fits leaves them the page's white.
+    from PIL import Image
+
+    img = Image.open(io.BytesIO(_scene_png(screens[screen]))).convert("L")
+    w, h = img.size
+    edge = 3  # px: the outermost columns on each side
+    # Below plotly's modebar (its icons end ~40 px down, right-aligned but ~10 px from the edge).
+    dark = [(x, y) for x in [*range(edge), *range(w - edge, w)] for y in range(40, h) if img.getpixel((x, y)) < 235]
+    assert dark == [], (screen, img.size, dark[:10])
+
+
+def _pin(page, stiffness: str | None = None) -> None:
+    """Pin the current design (from the drawer: the phone's sidebar), then type another K."""
+    page.locator(".btn-pin button").first.evaluate("(b) => b.click()")
+    bh.wait_for_quiet(page, quiet_ms=400)
+    if stiffness is not None:
+        box = bh.entry_input(page, "ctl-k-entry")
+        bh.wait_for_revision(page, lambda: (box.fill(stiffness), box.press("Enter")))
+
+
+def test_phone_compares_two_pinned_designs_without_scrolling_sideways(screens):
+    page = screens["phone"]
+    drawer = page.locator(".btn-drawer button").first
+    drawer.tap()
+    page.locator(".sidebar").first.wait_for(state="visible")
+    try:
+        _pin(page, "40000")
+        _pin(page, "20000")
+    finally:
+        drawer.tap()
+        page.locator(".sidebar").first.wait_for(state="hidden")
+    card = page.locator(".card-compare").first
+    card.wait_for(state="visible")
+    card.scroll_into_view_if_needed()
+    bh.wait_for_quiet(page, quiet_ms=500)
+    fit = page.locator(".table-compare").first.evaluate("""(h) => { const root = h.shadowRoot || h;
+      const wrap = root.querySelector('.pc-wrap'), t = root.querySelector('table.pc');
+      const sect = [...root.querySelectorAll('tr.sect th span')].map((s) => s.getBoundingClientRect());
+      const w = wrap.getBoundingClientRect();
+      return {scroll: wrap.scrollWidth, client: wrap.clientWidth, columns: t.querySelectorAll('thead th').length,
+              sections: sect.map((r) => ({left: r.left, right: r.right})), wrap: {left: w.left, right: w.right}}; }""")
+    assert fit["columns"] == 4, fit  # the row names, the current design and two pins
+    # Row names wrap, so three designs fit the 390 px screen: nothing to scroll to
+    assert fit["scroll"] <= fit["client"] + 1, fit
+    # and every section title (the noise budget's is ~330 px long) wraps inside the visible box
+    assert fit["sections"] and all(s["left"] >= fit["wrap"]["left"] - 0.5 and s["right"] <= fit["wrap"]["right"] + 0.5
+                                   for s in fit["sections"]), fit
+    assert clipped(page, ".card-compare") == []
