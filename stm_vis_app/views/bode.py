@@ -125,14 +125,17 @@ div._stm_frame = requestAnimationFrame(() => {
 #: There the legend is this list under the magnitude plot (words wrap; nothing covers the data)
 #: and the canvas legend is hidden (:data:`PHONE_LEGEND_JS`); wider screens keep the canvas
 #: legend (click an entry to hide its curve) and never show the list.
+#: The list's own look (:func:`key_html`), also used by other views' keys (views/budget.py).
+KEY_LIST_CSS = """
+.bk-key { display: flex; flex-wrap: wrap; gap: 1px 12px; font-size: 12px; line-height: 16px; color: #24292f; }
+.bk-key span { white-space: nowrap; }
+.bk-key span.long { white-space: normal; }
+.bk-key svg { vertical-align: -2px; margin-right: 4px; }
+"""
 KEY_CSS = f"""
 :host {{ display: none !important; }}
 @media (max-width: {PHONE_MAX_PX}px) {{ :host {{ display: block !important; }} }}
-.bk-key {{ display: flex; flex-wrap: wrap; gap: 1px 12px; font-size: 12px; line-height: 16px; color: #24292f; }}
-.bk-key span {{ white-space: nowrap; }}
-.bk-key span.long {{ white-space: normal; }}
-.bk-key svg {{ vertical-align: -2px; margin-right: 4px; }}
-"""
+{KEY_LIST_CSS}"""
 #: The canvas legend shown or hidden with the screen's width (the media query of KEY_CSS), in the
 #: browser, whenever the plot is laid out again (a phone turned to landscape gets it back).
 PHONE_LEGEND_JS = f"""

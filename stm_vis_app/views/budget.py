@@ -21,7 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 import panel as pn
-from bokeh.models import ColumnDataSource, HoverTool, Label, Range1d, Span
+from bokeh.models import ColumnDataSource, CustomJS, Div, HoverTool, Label, Range1d, Scatter, Span, VStrip
 from bokeh.plotting import figure
 
 import vis_core as vc
@@ -29,6 +29,7 @@ from stm_vis_app import a11y, results, wording
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.floor_inputs import QUANTITIES, FloorInputs, floor_of
 from stm_vis_app.safety import safe
+from stm_vis_app.views.bode import KEY_LIST_CSS, key_html
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 
@@ -100,6 +101,65 @@ def verdict_cards(r) -> list:
         ("most gap noise at", fmt_hz(b.dominant_frequency_hz)),
         (f"lowest head f0 for {inp.target_pm:g} pm (Q {inp.head_q:g})", fmt_hz(need.f0_min_hz)),
     ]
+
+
+#: Narrowest plot frame [px] that keeps its legend on the canvas (below the plot, in rows of
+#: three). On a phone the frame is ~280 px, and beside these tabs' inputs on a 1024 px screen
+#: ~260 px: a legend of three columns is wider than that canvas (the instrument's was cut at the
+#: right edge), and one inside the frame covers a third of the curves. Narrower frames get the
+#: legend as a list under the plot whose entries wrap (:func:`stm_vis_app.views.bode.key_html`).
+KEY_MIN_FRAME_PX = 420
+#: Run in the browser whenever the plot is laid out again (a turned phone, a resized window).
+NARROW_KEY_JS = """
+const narrow = fig.inner_width > 0 && fig.inner_width < min_px;
+if (legend.visible === narrow) { legend.visible = !narrow; }
+if (key.visible !== narrow) { key.visible = narrow; }
+"""
+
+
+class PlotKey:
+    """A figure's legend below its frame, never over the curves nor past the canvas: on the canvas
+    while the frame is at least :data:`KEY_MIN_FRAME_PX` wide, else a list under the plot
+    (:attr:`div`, the Bode view's phone key). Chosen in the browser from the frame's own width,
+    not the screen's: the same plot is narrow on a phone and beside its inputs at 1024 px."""
+
+    def __init__(self, fig, name: str, ncols: int = 3):
+        self.legend = legend = fig.legend[0]
+        if legend in fig.center:
+            fig.center.remove(legend)
+            legend.update(location="center", ncols=ncols, label_text_font_size="8.5pt", border_line_alpha=0, margin=2,
+                          padding=4, spacing=8)
+            fig.add_layout(legend, "below")
+        self.div = Div(text="", name=name, css_classes=["plot-key", name], sizing_mode="stretch_width", stylesheets=[KEY_LIST_CSS],
+                       margin=(0, 8, 4, 8), visible=False)
+        fig.js_on_change("inner_width", CustomJS(args=dict(fig=fig, legend=legend, key=self.div, min_px=KEY_MIN_FRAME_PX),
+                                                 code=NARROW_KEY_JS))
+        self.refresh()
+
+    def entries(self) -> list[tuple[str, str, str, str]]:
+        """(label, colour, dash, kind) of the legend's shown entries, in its order."""
+        out = []
+        for item in self.legend.items:
+            if not item.visible or not item.renderers:
+                continue
+            label = item.label.get("value") if isinstance(item.label, dict) else getattr(item.label, "value", item.label)
+            g = item.renderers[0].glyph
+            if isinstance(g, VStrip):
+                out.append((str(label), g.fill_color, "solid", "band"))
+            elif isinstance(g, Scatter):
+                out.append((str(label), g.fill_color, "solid", "points"))
+            else:
+                out.append((str(label), g.line_color, g.line_dash, "line"))
+        return out
+
+    def refresh(self) -> None:
+        """The list again after an entry was shown, hidden or renamed."""
+        text = key_html(self.entries())
+        if self.div.text != text:
+            self.div.text = text
+
+    def pane(self):
+        return pn.pane.Bokeh(self.div, sizing_mode="stretch_width", margin=0)
 
 
 # --------------------------------------------------------------------------------------
@@ -328,23 +388,23 @@ class BudgetView(View):
         self.x_range = Range1d(0.5, 2e4, name="budget-x-range")
         self.spectra = figure(name="budget-spectra-fig", height=330, x_range=self.x_range, y_range=Range1d(1e-22, 1e-4),
                               y_axis_label="displacement ASD [m/√Hz]", **common)
-        self.spectra.title.text = "Displacement spectra: floor → stack top → tip–sample gap"
+        # short enough for a phone's plot (the longer "floor → stack top → tip–sample gap" was cut there)
+        self.spectra.title.text = "Spectra: floor → stack top → gap"
         self.spectra_src = ColumnDataSource(dict(f=[], floor=[], top=[], gap=[]), name="budget-spectra-src")
         lines = [("floor", FLOOR_COLOR, "floor", 2.2), ("top", TOP_COLOR, "stack top (|T|·floor)", 2.2),
                  ("gap", GAP_COLOR, "gap (|H|·|T|·floor)", 2.6)]
         renderers = [self.spectra.line("f", col, source=self.spectra_src, line_color=color, line_width=width, legend_label=lab)
                      for col, color, lab, width in lines]
-        self.spectra.legend.location = "bottom_left"
-        self.spectra.legend.label_text_font_size = "9pt"
-        self.spectra.legend.background_fill_alpha = 0.85
+        self.spectra_key = PlotKey(self.spectra, "budget-spectra-key")
         self.spectra.add_tools(HoverTool(renderers=renderers, mode="vline", tooltips=[
             ("f", "@f{0,0.[00]} Hz"), ("floor", "@floor{0.00e0} m/√Hz"), ("top", "@top{0.00e0} m/√Hz"),
             ("gap", "@gap{0.00e0} m/√Hz")]))
         self.cumulative = figure(name="budget-cumulative-fig", height=250, x_range=self.x_range, y_range=Range1d(1e-3, 1e2),
                                  x_axis_label="frequency [Hz]", y_axis_label="gap rms up to f [pm]", **common)
-        self.cumulative.title.text = "Cumulative rms gap noise (from the lowest frequency up)"
+        self.cumulative.title.text = "Cumulative gap rms (lowest f up)"
         self.cum_src = ColumnDataSource(dict(f=[], pm=[]), name="budget-cum-src")
-        cum = self.cumulative.line("f", "pm", source=self.cum_src, line_color=GAP_COLOR, line_width=2.6, legend_label="gap rms")
+        # one curve, named by the title and the y axis: no legend to cover it
+        cum = self.cumulative.line("f", "pm", source=self.cum_src, line_color=GAP_COLOR, line_width=2.6)
         self.target_span = Span(location=1.0, dimension="width", line_color=TARGET_COLOR, line_dash="dashed", line_width=1.8)
         self.cumulative.add_layout(self.target_span)
         self.target_label = Label(x=2e4, y=1.0, text="target 1 pm", text_color=TARGET_COLOR, text_font_size="9pt",
@@ -355,16 +415,14 @@ class BudgetView(View):
         self.dominant_spectra_span = Span(location=1.0, dimension="height", line_color="#57606a", line_dash="dotted",
                                           line_width=1.4)
         self.spectra.add_layout(self.dominant_spectra_span)
-        self.cumulative.legend.location = "top_left"
-        self.cumulative.legend.label_text_font_size = "9pt"
         self.cumulative.add_tools(HoverTool(renderers=[cum], mode="vline",
                                             tooltips=[("f", "@f{0,0.[00]} Hz"), ("gap rms", "@pm{0.000} pm")]))
         for fig in (self.spectra, self.cumulative):
             fig.toolbar.logo = None
             fig.xgrid.minor_grid_line_color = "#f0f0f0"
         self.plots = pn.Column(
-            pn.Column(pn.pane.Bokeh(self.spectra, sizing_mode="stretch_width"), css_classes=["plot-budget-spectra"],
-                      sizing_mode="stretch_width"),
+            pn.Column(pn.pane.Bokeh(self.spectra, sizing_mode="stretch_width"), self.spectra_key.pane(),
+                      css_classes=["plot-budget-spectra"], sizing_mode="stretch_width"),
             pn.Column(pn.pane.Bokeh(self.cumulative, sizing_mode="stretch_width"), css_classes=["plot-budget-cumulative"],
                       sizing_mode="stretch_width"),
             sizing_mode="stretch_width")

@@ -23,7 +23,8 @@ from functools import lru_cache
 
 import numpy as np
 import panel as pn
-from bokeh.models import BoxAnnotation, ColumnDataSource, HoverTool, Label, Range1d, Span
+from bokeh.core.properties import value
+from bokeh.models import ColumnDataSource, HoverTool, Label, LegendItem, Range1d, Span
 from bokeh.plotting import figure
 
 import vis_core as vc
@@ -48,13 +49,19 @@ from stm_vis_app.instrument_inputs import (
     value_at,
 )
 from stm_vis_app.safety import safe
-from stm_vis_app.views.budget import CSS, cards_html, esc, fmt_hz, fmt_len, label
+from stm_vis_app.views.budget import CSS, PlotKey, cards_html, esc, fmt_hz, fmt_len, label
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 
 OFF_COLOR, ON_COLOR, TOPO_COLOR, TARGET_COLOR = "#c2185b", "#1f3b73", "#2e7d32", "#c62828"
 L_COLOR, S_COLOR, T_COLOR = "#1f3b73", "#c2185b", "#2e7d32"
 SHADE_COLOR = "#9e9e9e"
+#: The statics table in a narrow column (a phone, or beside the inputs at 1024 px: ~340 px):
+#: tighter cells whose numbers may wrap at their spaces, so that the last column stays in sight.
+STATICS_CSS = """
+.statics { container-type: inline-size; }
+@container (max-width: 520px) { .statics th, .statics td { padding: 3px 4px; } .statics .num { white-space: normal; } }
+"""
 LOOP_F = np.geomspace(1.0, 1e5, 600)  # [Hz] the loop's Bode grid
 #: Fields of an item shown for editing, at most this many (the rest stay as they are).
 MAX_EDIT_FIELDS = 14
@@ -169,8 +176,8 @@ class InstrumentInputsView(View):
             return
         close_all(self.field_bindings)
         self.field_widgets, self.field_bindings = [], []
-        for path, value in fields:
-            wd = number_entry(value, label=path_label(path), sizing_mode="stretch_width", margin=(1, 8),
+        for path, number in fields:
+            wd = number_entry(number, label=path_label(path), sizing_mode="stretch_width", margin=(1, 8),
                               css_classes=["ctl-chain-field", "ctl-chain-field-" + "-".join(map(str, path))])
             self.field_widgets.append(wd)
             self.field_bindings.append(Binding(
@@ -345,8 +352,8 @@ class InstrumentView(View):
         super().__init__(session)
         self.verdict = pn.pane.HTML("", css_classes=["instrument-verdict"], stylesheets=[CSS], sizing_mode="stretch_width",
                                     margin=(4, 8))
-        self.statics = pn.pane.HTML("", css_classes=["instrument-statics"], stylesheets=[CSS], sizing_mode="stretch_width",
-                                    margin=(4, 8))
+        self.statics = pn.pane.HTML("", css_classes=["instrument-statics"], stylesheets=[CSS, STATICS_CSS],
+                                    sizing_mode="stretch_width", margin=(4, 8))
         self._build_figures()
         self.drawn = None
 
@@ -357,7 +364,8 @@ class InstrumentView(View):
         self.x_range = Range1d(0.5, 2e4, name="instrument-x-range")
         self.cum = figure(name="instrument-cumulative-fig", height=300, x_range=self.x_range, y_range=Range1d(1e-3, 1e2),
                           y_axis_label="rms up to f [pm]", **common)
-        self.cum.title.text = "Cumulative rms: gap with the feedback off, on, and the false topography"
+        # titles short enough for a phone's plot (~280 px); the legends say which curve is which
+        self.cum.title.text = "Cumulative rms: gap and topography"
         self.cum_src = ColumnDataSource(dict(f=[], off=[], on=[], topo=[]), name="instrument-cum-src")
         r = [self.cum.line("f", "off", source=self.cum_src, line_color=OFF_COLOR, line_width=2.6, legend_label="gap, feedback off"),
              self.cum.line("f", "on", source=self.cum_src, line_color=ON_COLOR, line_width=2.4, legend_label="gap (current), on"),
@@ -367,44 +375,44 @@ class InstrumentView(View):
             ("f", "@f{0,0.[00]} Hz"), ("off", "@off{0.000} pm"), ("on", "@on{0.000} pm"), ("topography", "@topo{0.000} pm")]))
         self.target_span = Span(location=1.0, dimension="width", line_color=TARGET_COLOR, line_dash="dashed", line_width=1.8)
         self.cum.add_layout(self.target_span)
+        self.target_label = Label(x=2e4, y=1.0, text="target 1 pm", text_color=TARGET_COLOR, text_font_size="9pt",
+                                  text_align="right", x_offset=-6, y_offset=3, background_fill_color="white",
+                                  background_fill_alpha=0.7)
+        self.cum.add_layout(self.target_label)
         self.spec = figure(name="instrument-spectra-fig", height=300, x_range=self.x_range, y_range=Range1d(1e-22, 1e-4),
                            x_axis_label="frequency [Hz]", y_axis_label="displacement ASD [m/√Hz]", **common)
-        self.spec.title.text = "Spectra: floor, chain top, tip–sample motion d, gap S·d and image T·d"
+        self.spec.title.text = "Spectra: floor → chain top → gap"
         self.spec_src = ColumnDataSource(dict(f=[], floor=[], top=[], off=[], on=[], topo=[]), name="instrument-spectra-src")
         for col, color, lab, dash in (("floor", "#8c6d31", "floor", "solid"), ("top", "#607d8b", "chain top", "solid"),
                                       ("off", OFF_COLOR, "d (feedback off)", "solid"), ("on", ON_COLOR, "S·d (on)", "solid"),
                                       ("topo", TOPO_COLOR, "T·d (on)", "dashed")):
             self.spec.line("f", col, source=self.spec_src, line_color=color, line_width=2.0, line_dash=dash, legend_label=lab)
-        # the range above the lowest validity limit, where the lumped chain is not to be trusted
-        self.shades = []
-        self.shade_labels = []
+        # the range above the lowest validity limit, where the lumped chain is not to be trusted: a
+        # strip of the plot's data with a legend entry (an open-ended BoxAnnotation is a page element
+        # that reached past a phone's edge, and a label inside the frame lay over the curves)
+        self.shade_src = ColumnDataSource(dict(x0=[], x1=[]), name="instrument-validity-src")
+        self.shade_items = []
         for fig in (self.cum, self.spec):
-            box = BoxAnnotation(left=1e30, fill_color=SHADE_COLOR, fill_alpha=0.22, line_color=None, name="validity-shade")
-            fig.add_layout(box)
-            self.shades.append(box)
-            lab = Label(x=1e30, y=0, y_units="screen", text="", text_font_size="8.5pt", text_color="#424242", x_offset=-4,
-                        y_offset=4, text_align="right", name="validity-label")
-            fig.add_layout(lab)
-            self.shade_labels.append(lab)
-            # the legend below the plot, in rows of three: inside, it covered the curves
-            legend = fig.legend[0]
-            fig.center.remove(legend)
-            legend.update(location="center", ncols=3, label_text_font_size="8.5pt", border_line_alpha=0, margin=2,
-                          padding=4, spacing=2)
-            fig.add_layout(legend, "below")
+            strip = fig.vstrip(x0="x0", x1="x1", source=self.shade_src, fill_color=SHADE_COLOR, fill_alpha=0.22,
+                               line_color=None, level="underlay", name="validity-band")
+            self.shade_items.append(LegendItem(label=value(""), renderers=[strip], visible=False))
+            fig.legend[0].items = [*fig.legend[0].items, self.shade_items[-1]]
             fig.toolbar.logo = None
+        # the legends below the plots (inside, they covered the curves), or a list under a narrow plot
+        self.cum_key = PlotKey(self.cum, "instrument-cumulative-key")
+        self.spec_key = PlotKey(self.spec, "instrument-spectra-key")
         self.bode = figure(name="instrument-loop-fig", height=240, x_axis_type="log", x_range=Range1d(LOOP_F[0], LOOP_F[-1]),
                            y_range=Range1d(-80, 60), tools=tools, sizing_mode="stretch_width", toolbar_location="right",
                            min_border_left=70, y_axis_label="[dB]")
-        self.bode.title.text = "z feedback: loop gain |L|, sensitivity |S| = 1/|1 + L| and |T| = |L/(1 + L)|"
+        self.bode.title.text = "z feedback loop: |L|, |S| and |T|"
         self.loop_src = ColumnDataSource(dict(f=[], L=[], S=[], T=[], phase=[]), name="instrument-loop-src")
-        for col, color, lab in (("L", L_COLOR, "|L|"), ("S", S_COLOR, "|S|: gap (current) / d"), ("T", T_COLOR, "|T|: image / d")):
+        for col, color, lab in (("L", L_COLOR, "loop gain |L|"), ("S", S_COLOR, "|S| = 1/|1 + L|: gap (current) / d"),
+                                ("T", T_COLOR, "|T| = |L/(1 + L)|: image / d")):
             self.bode.line("f", col, source=self.loop_src, line_color=color, line_width=2.2, legend_label=lab)
         self.bode.add_layout(Span(location=0.0, dimension="width", line_color="#9e9e9e", line_width=1))
         self.cross_span = Span(location=1.0, dimension="height", line_color="#57606a", line_dash="dotted", line_width=1.4)
         self.bode.add_layout(self.cross_span)
-        self.bode.legend.location = "bottom_left"
-        self.bode.legend.label_text_font_size = "8.5pt"
+        self.bode_key = PlotKey(self.bode, "instrument-loop-key")
         self.bode.toolbar.logo = None
         self.phase = figure(name="instrument-phase-fig", height=170, x_axis_type="log", x_range=self.bode.x_range,
                             y_range=Range1d(-360, 0), tools=tools, sizing_mode="stretch_width", toolbar_location="right",
@@ -414,14 +422,14 @@ class InstrumentView(View):
         self.phase.toolbar.logo = None
         self.loop_text = pn.pane.HTML("", css_classes=["instrument-loop-text"], stylesheets=[CSS], sizing_mode="stretch_width",
                                       margin=(2, 8))
-        self.loop_box = pn.Column(pn.pane.Bokeh(self.bode, sizing_mode="stretch_width"),
+        self.loop_box = pn.Column(pn.pane.Bokeh(self.bode, sizing_mode="stretch_width"), self.bode_key.pane(),
                                   pn.pane.Bokeh(self.phase, sizing_mode="stretch_width"), self.loop_text,
                                   css_classes=["plot-instrument-loop"], sizing_mode="stretch_width")
         self.plots = pn.Column(
-            pn.Column(pn.pane.Bokeh(self.cum, sizing_mode="stretch_width"), css_classes=["plot-instrument-cumulative"],
-                      sizing_mode="stretch_width"),
-            pn.Column(pn.pane.Bokeh(self.spec, sizing_mode="stretch_width"), css_classes=["plot-instrument-spectra"],
-                      sizing_mode="stretch_width"),
+            pn.Column(pn.pane.Bokeh(self.cum, sizing_mode="stretch_width"), self.cum_key.pane(),
+                      css_classes=["plot-instrument-cumulative"], sizing_mode="stretch_width"),
+            pn.Column(pn.pane.Bokeh(self.spec, sizing_mode="stretch_width"), self.spec_key.pane(),
+                      css_classes=["plot-instrument-spectra"], sizing_mode="stretch_width"),
             sizing_mode="stretch_width")
 
     def draw(self, r: InstrumentResult) -> None:
@@ -442,11 +450,18 @@ class InstrumentView(View):
         clo, chi = _log_range(self.cum_src.data["off"], self.cum_src.data["on"], np.array([t]), decades=6)
         self.cum.y_range.update(start=min(clo, t / 3), end=max(chi, t * 3))
         self.target_span.location = t
+        self.target_label.update(x=float(f[-1]), y=t, text=f"target {t:g} pm")
         fv = b.validity_limit_hz
-        shade_left = fv if math.isfinite(fv) and fv < f[-1] else 1e30
-        for box, lab in zip(self.shades, self.shade_labels):
-            box.left = shade_left
-            lab.update(x=float(f[-1]), text=f"shaded: lumped model not trusted above {fmt_hz(fv)}" if shade_left < 1e30 else "")
+        shown = math.isfinite(fv) and fv < f[-1]
+        strip = dict(x0=[max(float(fv), float(f[0]))], x1=[float(f[-1])]) if shown else dict(x0=[], x1=[])
+        if dict(self.shade_src.data) != strip:
+            self.shade_src.data = strip
+        text = f"shaded: lumped model not trusted above {fmt_hz(fv)}" if shown else ""
+        for item in self.shade_items:
+            if item.visible != shown or item.label != value(text):
+                item.update(label=value(text), visible=shown)
+        self.cum_key.refresh()
+        self.spec_key.refresh()
         self._draw_loop(r)
         self._render_verdict(r)
         self._render_statics(r)
@@ -501,19 +516,30 @@ class InstrumentView(View):
 
     def _render_statics(self, r: InstrumentResult) -> None:
         st = r.budget.statics
+        # each limit's source once, numbered, under the table (six viton rings share one: in a column
+        # of its own it was repeated on every row, and on a phone it made each row ten lines tall)
+        sources: dict[str, int] = {}
+        for s in st.elements:
+            if s.limit_source:
+                sources.setdefault(s.limit_source[:160], len(sources) + 1)
+
+        def ref(s) -> str:
+            return f" <sup class='note'>[{sources[s.limit_source[:160]]}]</sup>" if s.limit_source else ""
+
         rows = "".join(
             f"<tr><td>{esc(s.label)}</td><td class='num'>{s.load_n:.3g} N</td><td class='num'>{s.deflection_m * 1e6:.3g} µm</td>"
-            f"<td>{esc(s.limit)}</td><td class='num {'pass' if s.within_limit else 'fail'}'>"
-            f"{'—' if not math.isfinite(s.utilisation) else f'{s.utilisation:.0%}'}</td>"
-            f"<td class='note'>{esc(s.limit_source[:120])}</td></tr>" for s in st.elements)
+            f"<td>{esc(s.limit)}{ref(s)}</td><td class='num {'pass' if s.within_limit else 'fail'}'>"
+            f"{'—' if not math.isfinite(s.utilisation) else f'{s.utilisation:.0%}'}</td></tr>" for s in st.elements)
+        notes = "".join(f"<div class='note'>[{i}] {esc(text)}</div>" for text, i in sources.items())
         self.statics.object = (
-            f"<div class='ftt' data-statics-ok='{str(st.ok).lower()}'><table><tr><th>element</th><th class='num'>load</th>"
-            "<th class='num'>deflection</th><th>limit</th><th class='num'>use</th><th>limit's source</th></tr>"
-            f"{rows}</table><div class='note'>Height {st.total_height_loaded_m * 1e3:.1f} mm loaded "
+            f"<div class='ftt statics' data-statics-ok='{str(st.ok).lower()}'><table><tr><th>element</th><th class='num'>load</th>"
+            "<th class='num'>deflection</th><th>limit [source]</th><th class='num'>use</th></tr>"
+            f"{rows}</table>{notes}<div class='note'>Height {st.total_height_loaded_m * 1e3:.1f} mm loaded "
             f"({st.total_height_free_m * 1e3:.1f} mm free).</div></div>")
 
     def panel(self):
-        return pn.Column(self.verdict, self.plots, self.loop_box, self.statics, sizing_mode="stretch_width")
+        return pn.Column(self.verdict, self.plots, self.loop_box, self.statics, sizing_mode="stretch_width",
+                         css_classes=["instrument-results"])
 
 
 # --------------------------------------------------------------------------------------------
@@ -529,6 +555,7 @@ class ScanResult:
     what: str
     requirement: str
     note: str
+    axis: str = ""  # the searched parameter with its unit: the plot's x axis
 
 
 def scan_inputs(s):
@@ -568,7 +595,7 @@ def compute_scan(inp) -> ScanResult | None:
     margin = np.asarray(r.margin_db, dtype=float)
     best = int(np.nanargmax(margin)) if np.isfinite(margin).any() else None
     what = f"{item_title(position, items[position])}: {path_label(path)}"
-    return ScanResult(np.array(kept), margin, current, best, what, r.requirement, "")
+    return ScanResult(np.array(kept), margin, current, best, what, r.requirement, "", path_label(path))
 
 
 @register_view
@@ -588,7 +615,7 @@ class InstrumentScanView(View):
         self.fig = figure(name="instrument-scan-fig", height=220, x_axis_type="log", tools="pan,wheel_zoom,box_zoom,reset,save",
                           sizing_mode="stretch_width", toolbar_location="right", min_border_left=70,
                           y_axis_label="margin to the target [dB]")
-        self.fig.title.text = "Search one item: margin (gap rms vs target) over the searched parameter"
+        self.fig.title.text = "Margin over the searched value"  # the x axis names the parameter
         self.src = ColumnDataSource(dict(x=[], margin=[]), name="instrument-scan-src")
         self.fig.line("x", "margin", source=self.src, line_color=ON_COLOR, line_width=2.2)
         self.fig.scatter("x", "margin", source=self.src, size=5, color=ON_COLOR)
@@ -611,6 +638,9 @@ class InstrumentScanView(View):
         if r is None:
             return
         self.src.data = dict(x=r.values, margin=r.margin_db)
+        axis = r.axis or None
+        if self.fig.xaxis[0].axis_label != axis:
+            self.fig.xaxis[0].axis_label = axis
         if math.isfinite(r.current):
             self.now.location = r.current
         self.use_best.disabled = r.best is None

@@ -80,11 +80,26 @@ def test_validity_range_is_shaded(tab):
     v = tab.views["instrument"]
     fv = tab.state.instrument.chain().validity().lowest_hz
     assert fv == pytest.approx(811.1, rel=1e-3)
-    assert all(box.left == fv for box in v.shades)
-    assert "not trusted above 811 Hz" in v.shade_labels[0].text
+    f = np.asarray(v.cum_src.data["f"])
+    assert v.shade_src.data == {"x0": [fv], "x1": [f[-1]]}  # from the limit to the plot's end, not beyond
+    for item, key in zip(v.shade_items, (v.cum_key, v.spec_key)):
+        assert item.visible and "not trusted above 811 Hz" in item.label.value
+        assert ("shaded: lumped model not trusted above 811 Hz", "#9e9e9e", "solid", "band") in key.entries()
+        assert "not trusted above 811 Hz" in key.div.text  # the phone's list says it too
     assert float(data_attr(v.verdict.object, "validity-hz")) == pytest.approx(fv, rel=DISPLAY_RTOL)
     iv.preset.value = "paper stack (Fig. 6)"
-    assert all(box.left > 1e29 for box in v.shades)  # massless viton and rigid plates: no limit stated
+    assert v.shade_src.data == {"x0": [], "x1": []}  # massless viton and rigid plates: no limit stated
+    assert not any(item.visible for item in v.shade_items) and "not trusted" not in v.cum_key.div.text
+
+
+def test_statics_name_each_limits_source_once(tab):
+    v = tab.views["instrument"]
+    html_text = v.statics.object
+    sources = {s.limit_source[:160] for s in tab.state.instrument.chain().statics().elements if s.limit_source}
+    assert sources  # the viton rings' load limit has a source
+    for text in sources:
+        assert html_text.count(text.replace("'", "&#x27;")) == 1  # once, under the table
+    assert html_text.count("[1]</sup>") == 6  # the six rings point to it
 
 
 def test_presets_load_chain_loop_and_head(tab):
@@ -270,3 +285,19 @@ def test_a_count_stays_an_integer_and_a_fraction_is_refused():
     assert s.submit_item_value(1, ("modulus", "storage_pa"), "4e6") and s.items()[1]["modulus"]["storage_pa"] == 4e6
     assert not s.submit_item_value(1, ("thickness_m",), "1")
     assert s.error.startswith("thickness of item 2 (pad) cannot be 1: ")
+
+
+def test_legends_stand_below_their_plots_with_a_list_for_narrow_ones(tab):
+    """No legend inside a frame (over the curves); each has the list a narrow plot shows instead,
+    with the same entries in the same order (checked in a browser at each screen:
+    tests/browser/test_instrument_tab.py)."""
+    tab.open_tab("budget")
+    views = tab.views
+    keys = [(views["instrument"].cum, views["instrument"].cum_key), (views["instrument"].spec, views["instrument"].spec_key),
+            (views["instrument"].bode, views["instrument"].bode_key), (views["budget"].spectra, views["budget"].spectra_key)]
+    for fig, key in keys:
+        assert fig.legend[0] in fig.below and not [m for m in fig.center if m.__class__.__name__ == "Legend"]
+        labels = [item.label.value for item in fig.legend[0].items if item.visible]
+        assert [e[0] for e in key.entries()] == labels and labels
+        assert key.div.text.count("<svg") == len(labels)
+    assert not views["budget"].cumulative.legend  # one curve, named by its title and axis

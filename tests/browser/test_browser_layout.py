@@ -211,10 +211,7 @@ def test_phone_every_tab_fits_the_screen(phone):
     try:
         for i, tab in enumerate(tabs):
             open_tab(phone, i, tab.id)
-            # The instrument tab's plots (stm_vis_app/views/instrument.py) still reach past the edge
-            # in their legends and open-ended bands: the page does not scroll sideways there
-            # (checked), but not yet everything is in sight there.
-            widths = phone.evaluate(BEYOND_JS, ["tab-instrument"])
+            widths = phone.evaluate(BEYOND_JS, [])
             content = phone.locator(".main-tabs").first.bounding_box()
             found = []
             if widths["scroll"] > widths["client"]:

@@ -215,3 +215,150 @@ def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):
     bh.settle_for_screenshot(page)
     bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
     page.locator(".instrument-inputs").first.screenshot(path=str(bh.ARTIFACTS_DIR / "instrument-chain-refused.png"))
+
+
+# --------------------------------------------------------------------------------------------
+# Every screen: nothing cut or covered inside the plots of this tab and the budget tab
+# --------------------------------------------------------------------------------------------
+
+#: The screens of the layout tests (tests/browser/test_browser_layout.py): a phone in portrait
+#: with mobile emulation, a 1024 px laptop, a 1400 px desktop.
+SCREENS = {"phone-390x844": ({"width": 390, "height": 844}, True), "laptop-1024x768": ({"width": 1024, "height": 768}, False),
+           "desktop-1400x900": ({"width": 1400, "height": 900}, False)}
+#: Each plot of the two tabs and the list that stands for its legend on a narrow plot (None: no legend).
+BUDGET_PLOTS = {"budget-spectra-fig": "budget-spectra-key", "budget-cumulative-fig": None}
+INSTRUMENT_PLOTS = {"instrument-cumulative-fig": "instrument-cumulative-key", "instrument-spectra-fig": "instrument-spectra-key",
+                    "instrument-loop-fig": "instrument-loop-key", "instrument-phase-fig": None, "instrument-scan-fig": None}
+BUDGET_TAB = 1
+
+
+@pytest.fixture(scope="module")
+def screens(browser, dashboard_server):
+    """``get(screen)``: a page of its own at that screen (a session each), opened once per module."""
+    opened = {}
+
+    def get(screen: str):
+        if screen not in opened:
+            viewport, mobile = SCREENS[screen]
+            ctx = bh.new_context(browser, viewport, mobile=mobile)
+            page = ctx.new_page()
+            page.set_default_timeout(60_000)
+            opened[screen] = (ctx, page, bh.ConsoleLog(page))
+            bh.open_dashboard(page, dashboard_server.url)
+        return opened[screen][1]
+
+    yield get
+    for ctx, _page, console in opened.values():
+        assert console.errors() == [], console.errors()
+        ctx.close()
+
+
+def open_tab_at(page, index: int, tab_id: str) -> None:
+    page.locator(".main-tabs .bk-tab").nth(index).click()
+    wait_ftt(page, "d.tab === arg && d.busy === 'false'", tab_id)
+    bh.wait_for_quiet(page, quiet_ms=500)
+
+
+def show_oliva1998_with_a_search(page) -> None:
+    """The air-stage chain (its validity band is shown) and a search of its first item drawn."""
+    open_tab_at(page, TAB_INDEX, "instrument")
+    if page.locator(".ctl-instrument-preset select").first.input_value() != "oliva1998":
+        bh.wait_for_revision(page, lambda: bh.select_option(page, "ctl-instrument-preset", "oliva1998"))
+        wait_drawn(page)
+    if not page.locator(".plot-instrument-scan").first.is_visible():
+        page.locator(".ctl-chain-items select").first.select_option(index=0)
+        wait_ftt(page, "d.busy === 'false'")
+        bh.wait_for_revision(page, lambda: page.locator(".btn-scan button").first.click(), timeout_ms=60_000)
+        page.locator(".plot-instrument-scan canvas").first.wait_for(state="visible")
+    bh.wait_for_quiet(page, quiet_ms=800)
+
+
+def plot_problems(page, width: int, plots: dict) -> tuple[list[str], dict]:
+    """Cut titles, legends past the canvas or over the curves, and for each plot with a legend
+    exactly one of its two forms shown (the canvas legend or the list under the plot), the list
+    inside the screen with no word cut."""
+    from .canvas_fit import canvas_problems, canvases
+    from .test_browser_layout import clipped
+
+    found = canvas_problems(page, plots)
+    drawn = canvases(page, plots)
+    forms = {}
+    for fig, key in plots.items():
+        if key is None or drawn[fig] is None:
+            continue
+        on_canvas = any(lg["visible"] for lg in drawn[fig]["legends"])
+        listed = page.locator(f".{key}").first.is_visible()
+        forms[fig] = "canvas" if on_canvas and not listed else "list" if listed and not on_canvas else "both or neither"
+        if listed:
+            box = page.locator(f".{key}").first.bounding_box()
+            if box["x"] < 0 or box["x"] + box["width"] > width:
+                found.append(f"{key}: {box} is not inside the {width} px screen")
+            found += [f"{key}: {c}" for c in clipped(page, f".{key}")]
+            if not page.locator(f".{key} .bk-key span").count():
+                found.append(f"{key}: shown with no entry")
+    return found, forms
+
+
+@pytest.mark.parametrize("screen", list(SCREENS))
+def test_no_title_or_legend_is_cut_or_over_the_curves(screens, screen):
+    """The Floor-to-tip and the Whole-instrument plots at each screen: every title fits over its
+    frame, every legend is inside its canvas and off the frame, or, on a narrow plot (a phone, or
+    beside the tab's inputs at 1024 px), a list under it; nothing reaches past a phone's edge."""
+    from .test_browser_layout import BEYOND_JS
+
+    page = screens(screen)
+    width = SCREENS[screen][0]["width"]
+    narrow = width < 1200  # the plots' frames there: ~280 px (phone), ~260 px (1024 px, beside the inputs)
+    problems, forms = {}, {}
+    open_tab_at(page, BUDGET_TAB, "budget")
+    problems["budget"], forms["budget"] = plot_problems(page, width, BUDGET_PLOTS)
+    show_oliva1998_with_a_search(page)
+    problems["instrument"], forms["instrument"] = plot_problems(page, width, INSTRUMENT_PLOTS)
+    key = page.locator(".instrument-spectra-key")
+    text = key.first.evaluate("(el) => (el.shadowRoot || el).textContent") if key.count() else ""
+    beyond = page.evaluate(BEYOND_JS, [])
+    open_tab_at(page, 0, "design")
+    assert problems == {"budget": [], "instrument": []}, problems
+    expected = "list" if narrow else "canvas"
+    assert set(forms["budget"].values()) | set(forms["instrument"].values()) == {expected}, forms
+    if narrow:
+        assert "shaded: lumped model not trusted above 811 Hz" in text, text  # the band is named in the list too
+    assert beyond["scroll"] <= beyond["client"] and beyond["beyond"] == [], beyond
+
+
+PHONE_SHOT = {"width": 390, "height": 4200}  # the whole tab, stacked, without scrolling
+
+
+def test_phone_screenshot_matches_reference(screens):
+    """The whole tab as a phone shows it, stacked: chain editor, verdict, the plots with their
+    keys under them, the loop, the statics and a search (the air-stage chain)."""
+    page = screens("phone-390x844")
+    show_oliva1998_with_a_search(page)
+    page.set_viewport_size(PHONE_SHOT)
+    try:
+        bh.scroll_to_top(page)
+        bh.settle_for_screenshot(page)
+        tab_el = page.locator(".tab-instrument").first
+        box = tab_el.bounding_box()
+        assert box["y"] + box["height"] < PHONE_SHOT["height"] - 40, box  # clear of the status line at the bottom
+        actual = tab_el.screenshot(animations="disabled", caret="hide", scale="css",
+                                   mask=[page.locator(m) for m in bh.SCREENSHOT_MASKS])
+    finally:
+        page.set_viewport_size(SCREENS["phone-390x844"][0])
+        open_tab_at(page, 0, "design")
+    bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+    (bh.ARTIFACTS_DIR / "screenshot-instrument-phone.actual.png").write_bytes(actual)
+    reference = bh.REFERENCE_DIR / "instrument-oliva1998-phone.png"
+    if UPDATE:
+        if bh.in_ci():
+            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI", pytrace=False)
+        reference.write_bytes(actual)
+        return
+    assert reference.is_file(), f"no reference {reference}; create it with STM_VIS_UPDATE_SNAPSHOTS=1, look, commit"
+    diff = bh.compare_images(actual, reference, threshold=PIXEL_THRESHOLD)
+    if not diff.size_matches or diff.fraction > MAX_DIFF_FRACTION:
+        if diff.diff_image is not None:
+            diff.diff_image.save(bh.ARTIFACTS_DIR / "screenshot-instrument-phone.diff.png")
+        pytest.fail(f"{diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name} "
+                    f"(size match: {diff.size_matches}); kept test-artifacts/screenshot-instrument-phone.*.png",
+                    pytrace=False)
