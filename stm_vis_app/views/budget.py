@@ -128,7 +128,7 @@ class PlotKey:
         if legend in fig.center:
             fig.center.remove(legend)
             legend.update(location="center", ncols=ncols, label_text_font_size="8.5pt", border_line_alpha=0, margin=2,
-                          padding=4, spacing=8)
+                          padding=4, spacing=6)
             fig.add_layout(legend, "below")
         self.div = Div(text="", name=name, css_classes=["plot-key", name], sizing_mode="stretch_width", stylesheets=[KEY_LIST_CSS],
                        margin=(0, 8, 4, 8), visible=False)
@@ -256,7 +256,14 @@ def compute_budget(inp: BudgetInputs) -> BudgetResult:
 
 
 def _criterion_options() -> dict:
-    return {f"{c.name}: {c.velocity_rms * 1e6:g} µm/s — {c.description}": name for name, c in vc.FLOOR_CRITERIA.items()}
+    """Name and level only: with the description too, the closed box cut it off at any width (the
+    chosen criterion's description is the note under the box, :func:`criterion_note`)."""
+    return {f"{c.name}: {c.velocity_rms * 1e6:g} µm/s": name for name, c in vc.FLOOR_CRITERIA.items()}
+
+
+def criterion_note(name: str) -> str:
+    c = vc.FLOOR_CRITERIA.get(name)
+    return f"<div class='ftt note'>{esc(c.description)}</div>" if c is not None else ""
 
 
 def label(text: str):
@@ -288,6 +295,8 @@ class BudgetInputsView(View):
                                          css_classes=["ctl-floor-source"], color="primary", variant="outline", **box)
         self.criterion = w.Select(label="floor criterion", options=_criterion_options(), value=s.criterion,
                                   css_classes=["ctl-floor-criterion"], **box)
+        self.criterion_note = pn.pane.HTML(criterion_note(s.criterion), css_classes=["floor-criterion-note"], stylesheets=[CSS],
+                                           sizing_mode="stretch_width", margin=(0, 8, 2, 8))
         self.upload = w.FileInput(accept=".csv,.txt,text/csv,text/plain", multiple=False, css_classes=["upload-floor-csv"],
                                   **box, **a11y.hidden_label("upload a measured floor spectrum (CSV)"))
         self.quantity = w.Select(label="file: quantity", options=list(QUANTITIES), value=s.file_quantity,
@@ -324,6 +333,9 @@ class BudgetInputsView(View):
     def draw(self, _inputs) -> None:
         for b in self.bindings:
             b.sync()
+        note = criterion_note(self.inputs_part.criterion)
+        if self.criterion_note.object != note:
+            self.criterion_note.object = note
         self._render_file_info()
 
     def _render_file_info(self) -> None:
@@ -342,7 +354,7 @@ class BudgetInputsView(View):
     def panel(self):
         return pn.Column(
             self.example,
-            label("Floor"), self.source, self.criterion,
+            label("Floor"), self.source, self.criterion, self.criterion_note,
             pn.pane.HTML("<span style='font-size:12px'>or upload a measured spectrum (CSV):</span>", margin=(4, 8, 0, 8)),
             self.upload, self.quantity, self.kind, self.unit, self.message.pane, self.file_info,
             label("STM head and target"), self.head_f0, self.head_q, self.target,

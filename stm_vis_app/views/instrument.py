@@ -57,10 +57,12 @@ OFF_COLOR, ON_COLOR, TOPO_COLOR, TARGET_COLOR = "#c2185b", "#1f3b73", "#2e7d32",
 L_COLOR, S_COLOR, T_COLOR = "#1f3b73", "#c2185b", "#2e7d32"
 SHADE_COLOR = "#9e9e9e"
 #: The statics table in a narrow column (a phone, or beside the inputs at 1024 px: ~340 px):
-#: tighter cells whose numbers may wrap at their spaces, so that the last column stays in sight.
+#: tighter cells and headers that wrap, so that the last column stays in sight (the numbers
+#: carry no unit, their header does, and never wrap).
 STATICS_CSS = """
 .statics { container-type: inline-size; }
-@container (max-width: 520px) { .statics th, .statics td { padding: 3px 4px; } .statics .num { white-space: normal; } }
+@container (max-width: 520px) { .statics th, .statics td { padding: 3px 4px; } .statics th { white-space: normal; } }
+@container (min-width: 521px) { .statics td.limit { white-space: nowrap; } }
 """
 LOOP_F = np.geomspace(1.0, 1e5, 600)  # [Hz] the loop's Bode grid
 #: Fields of an item shown for editing, at most this many (the rest stay as they are).
@@ -524,16 +526,16 @@ class InstrumentView(View):
                 sources.setdefault(s.limit_source[:160], len(sources) + 1)
 
         def ref(s) -> str:
-            return f" <sup class='note'>[{sources[s.limit_source[:160]]}]</sup>" if s.limit_source else ""
+            return f"&nbsp;<span class='note'>[{sources[s.limit_source[:160]]}]</span>" if s.limit_source else ""
 
         rows = "".join(
-            f"<tr><td>{esc(s.label)}</td><td class='num'>{s.load_n:.3g} N</td><td class='num'>{s.deflection_m * 1e6:.3g} µm</td>"
-            f"<td>{esc(s.limit)}{ref(s)}</td><td class='num {'pass' if s.within_limit else 'fail'}'>"
+            f"<tr><td>{esc(s.label)}</td><td class='num'>{s.load_n:.3g}</td><td class='num'>{s.deflection_m * 1e6:.3g}</td>"
+            f"<td class='limit'>{esc(s.limit)}{ref(s)}</td><td class='num {'pass' if s.within_limit else 'fail'}'>"
             f"{'—' if not math.isfinite(s.utilisation) else f'{s.utilisation:.0%}'}</td></tr>" for s in st.elements)
         notes = "".join(f"<div class='note'>[{i}] {esc(text)}</div>" for text, i in sources.items())
         self.statics.object = (
-            f"<div class='ftt statics' data-statics-ok='{str(st.ok).lower()}'><table><tr><th>element</th><th class='num'>load</th>"
-            "<th class='num'>deflection</th><th>limit [source]</th><th class='num'>use</th></tr>"
+            f"<div class='ftt statics' data-statics-ok='{str(st.ok).lower()}'><table><tr><th>element</th><th class='num'>load [N]</th>"
+            "<th class='num'>deflection [µm]</th><th>limit</th><th class='num'>use</th></tr>"
             f"{rows}</table>{notes}<div class='note'>Height {st.total_height_loaded_m * 1e3:.1f} mm loaded "
             f"({st.total_height_free_m * 1e3:.1f} mm free).</div></div>")
 

@@ -232,3 +232,14 @@ def test_state_refuses_direct_out_of_range():
         s.criterion = "VC-Z"
     assert not s.submit(head_q=float("nan"))
     assert not s.submit(nonsense=1)
+
+
+def test_criterion_box_names_the_level_and_the_note_describes_it(view):
+    """The closed box holds name and level (with the description it was cut at any width); the
+    note under it follows the chosen criterion, escaped."""
+    assert all(len(label) <= 30 and label.startswith(name + ": ") for label, name in view.criterion.options.items())
+    inputs = view.page.views["budget-inputs"]
+    assert "Most lithography" in inputs.criterion_note.object  # VC-C (vis_core.FLOOR_CRITERIA)
+    view.criterion.value = "VC-E"
+    assert view.inputs.criterion == "VC-E"
+    assert inputs.criterion_note.object == "<div class='ftt note'>Hard-to-achieve: long-path laser systems</div>"

@@ -99,7 +99,7 @@ def test_statics_name_each_limits_source_once(tab):
     assert sources  # the viton rings' load limit has a source
     for text in sources:
         assert html_text.count(text.replace("'", "&#x27;")) == 1  # once, under the table
-    assert html_text.count("[1]</sup>") == 6  # the six rings point to it
+    assert html_text.count("[1]</span>") == 6  # the six rings point to it
 
 
 def test_presets_load_chain_loop_and_head(tab):

@@ -32,7 +32,7 @@ UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
 # A moved curve, a changed verdict colour or a missing plot differs by far more.
 PIXEL_THRESHOLD = 0.1
 MAX_DIFF_FRACTION = 0.002
-SHOT_VIEWPORT = {"width": 1400, "height": 1260}  # the whole budget tab without scrolling
+SHOT_VIEWPORT = {"width": 1400, "height": 1320}  # the whole budget tab without scrolling
 
 
 def ftt_status(page) -> dict:
