@@ -61,7 +61,7 @@ SHADE_COLOR = "#9e9e9e"
 #: carry no unit, their header does, and never wrap).
 STATICS_CSS = """
 .statics { container-type: inline-size; }
-@container (max-width: 520px) { .statics th, .statics td { padding: 3px 4px; } .statics th { white-space: normal; } }
+@container (max-width: 520px) { .statics th, .statics td { padding: 3px 4px; } .statics th, .statics th.num { white-space: normal; } }
 @container (min-width: 521px) { .statics td.limit { white-space: nowrap; } }
 """
 LOOP_F = np.geomspace(1.0, 1e5, 600)  # [Hz] the loop's Bode grid

@@ -282,6 +282,9 @@ def plot_problems(page, width: int, plots: dict) -> tuple[list[str], dict]:
 
     found = canvas_problems(page, plots)
     drawn = canvases(page, plots)
+    if width < 700:  # a phone: every plot at the screen's width (the card's margins take ~10 px)
+        found += [f"{fig}: {c['width']} px wide on a {width} px screen" for fig, c in drawn.items()
+                  if c is not None and c["width"] < width - 20]
     forms = {}
     for fig, key in plots.items():
         if key is None or drawn[fig] is None:
