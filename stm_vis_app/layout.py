@@ -62,6 +62,13 @@ BODY_CSS = f"""
 @media (prefers-reduced-motion: reduce) {{ .sidebar {{ transition: none; }} }}
 """
 
+#: The sidebar (and the phone's drawer) scrolls its parts at their own height: Bokeh caps a
+#: child's height at its parent's (``max-height: 100%``), and the controls' column, capped at the
+#: sidebar's height below its content, let "Export and import" be drawn over its last sections.
+SIDEBAR_CSS = """
+:host > * { max-height: none; flex-shrink: 0; }
+"""
+
 #: The main area: on a phone the key strip scrolls away with the page (sticky, it would cover a
 #: third of the screen).
 MAIN_CSS = f"""
@@ -222,7 +229,7 @@ def build(page) -> pn.viewable.Viewable:
         heading("Export and import"),
         page.export.panel(),
         pn.Spacer(height=36),  # room for the status line fixed below the sidebar (status_root)
-        width=SIDEBAR_WIDTH, css_classes=["sidebar"], margin=0,
+        width=SIDEBAR_WIDTH, css_classes=["sidebar"], margin=0, stylesheets=[SIDEBAR_CSS],
         styles={"overflow-y": "auto", "height": f"calc(100dvh - {HEADER_HEIGHT}px)", "border-right": "1px solid #d0d7de",
                 "background": "#f6f8fa"},
     )

@@ -77,8 +77,8 @@ class RubberInputs(Part):
                                         deflection_unit=self._unit(v["deflection_unit"]))
             fit = vc.stiffness_from_load_deflection(t.x, t.y, through_origin=bool(v["through_origin"]))
         except (vc.DataFileError, vc.StackValueError) as exc:
-            raise InputError(f"File {name!r}", "its content", f"a force–deflection CSV — {coerce.clip_text(str(exc), 300)}."
-                             " The previous measurement is kept") from None
+            raise InputError(f"File {name!r}", "its content", "a force–deflection CSV",
+                             sentence=_file_refused(name, exc)) from None
         return {"stiffness_fit": fit, "load_table": t, "load_name": name, "load_bytes": bytes(data)}
 
     def _read_ring(self, data: bytes, name: str, v: dict) -> dict:
@@ -88,8 +88,8 @@ class RubberInputs(Part):
             paper_c = vc.damping_from_decay(v["ring_mass"], float(fit.peak_times[-1] - fit.peak_times[0]),
                                             float(fit.peak_amplitudes[-1]), float(fit.peak_amplitudes[0]))
         except (vc.DataFileError, vc.StackValueError) as exc:
-            raise InputError(f"File {name!r}", "its content", f"a ring-down CSV — {coerce.clip_text(str(exc), 300)}."
-                             " The previous measurement is kept") from None
+            raise InputError(f"File {name!r}", "its content", "a ring-down CSV",
+                             sentence=_file_refused(name, exc)) from None
         return {"ringdown_fit": fit, "ring_table": t, "paper_c": paper_c, "ring_name": name, "ring_bytes": bytes(data)}
 
     def _load(self, reader, data, filename) -> bool:
@@ -102,7 +102,7 @@ class RubberInputs(Part):
         try:
             clean = reader(bytes(data), name, self.values())
         except InputError as exc:
-            self.refuse(f"File {name!r} could not be used: {exc.valid.split(' — ', 1)[-1]}")
+            self.refuse(str(exc))
             return False
         self.apply(clean | {"linked_stiffness": None, "linked_damping": None, "linked_loss_factor": None})
         return True
@@ -117,6 +117,11 @@ class RubberInputs(Part):
 
     def measured(self) -> dict | None:
         return measured_of(self.values())
+
+
+def _file_refused(name: str, exc: Exception) -> str:
+    """The message of a file that could not be read (also when new units re-read it)."""
+    return f"File {name!r} could not be used: {coerce.clip_text(str(exc), 300).rstrip('.')}. The previous measurement is kept."
 
 
 def measured_of(v: dict) -> dict | None:

@@ -97,8 +97,7 @@ class SearchInputs(Part):
                                        name="current design")
         if choice == "measured":
             if not measured:
-                raise InputError("rubber", "measured", "a measurement: upload force–deflection and ring-down "
-                                 "files in the Rubber tab first")
+                raise InputError("rubber", "measured", "a measurement", sentence=NO_MEASURED_RUBBER)
             return vc.RubberProperties(measured["stiffness"], measured.get("damping", 0.0), measured.get("loss_factor", 0.0),
                                        name="measured")
         return vc.RubberProperties(self.stiffness, self.damping, self.loss_factor, name="custom")
@@ -123,6 +122,11 @@ class SearchInputs(Part):
                                       head_q=self.head_q, target_m=self.target_pm * 1e-12)
 
 
+#: The refusal of the measured rubber before anything is measured.
+NO_MEASURED_RUBBER = ("There is no measured rubber yet: read a force–deflection or a ring-down file in the "
+                      "\"Rubber from measurements\" tab first, or choose another rubber.")
+
+
 def material_keys(text) -> list[str]:
     """The material keys of an "also search" value ("key,key", or a list), in the list's order;
     InputError naming a key that is not one of MATERIAL_CHOICES."""
@@ -133,7 +137,8 @@ def material_keys(text) -> list[str]:
         if not key:
             continue
         if key not in MATERIAL_CHOICES:
-            raise InputError("also search", key, f"materials among {', '.join(MATERIAL_CHOICES)}")
+            raise InputError("also search", key, "a material of the list, named in a link by its key: "
+                             + "; ".join(f"{k} for {label}" for k, label in MATERIAL_CHOICES.items()))
         keys.append(key)
     return [k for k in MATERIAL_CHOICES if k in keys]
 

@@ -26,6 +26,7 @@ from stm_vis_app.bindings import Binding, close_all, entry_binding, field_bindin
 from stm_vis_app.coerce import READABLE_DIGITS, entry_text, round_sig
 from stm_vis_app.design import N_MAX, TABLE_COLUMNS
 from stm_vis_app.safety import safe
+from stm_vis_app.views.clicks import on_click
 from stm_vis_app.views.registry import View, register_view
 
 _LOG_FORMAT_JS = """
@@ -315,13 +316,13 @@ class ControlsView(View):
                     from_state=entry_text, refused=refused_field(v, "k_range")),
             e(self.trend_c, v, "trend_dampings", from_state=csv_numbers),
         ]
-        self.pin.on_click(safe(st.pins, lambda e: st.pin_current(), "pinning the design"))
-        self.clear_pins.on_click(safe(st.pins, lambda e: st.pins.clear(), "clearing the pins"))
-        self.clear_k.on_click(safe(v, lambda e: v.submit(k_selected=None), "removing the K"))
-        self.all_stages.on_click(safe(v, lambda e: v.submit(stages=list(range(1, d.n))), "showing every stage"))
-        self.top_only.on_click(safe(v, lambda e: v.submit(stages=[]), "showing the top stage"))
+        on_click(self.session, self.pin, st.pins, st.pin_current, "pinning the design")
+        on_click(self.session, self.clear_pins, st.pins, st.pins.clear, "clearing the pins")
+        on_click(self.session, self.clear_k, v, lambda: v.submit(k_selected=None), "removing the K")
+        on_click(self.session, self.all_stages, v, lambda: v.submit(stages=list(range(1, d.n))), "showing every stage")
+        on_click(self.session, self.top_only, v, lambda: v.submit(stages=[]), "showing the top stage")
         self.table.on_edit(safe(d, self._on_cell, "editing the table"))
-        self.undo.on_click(safe(d, lambda e: d.undo(), "undoing the last change"))
+        on_click(self.session, self.undo, d, d.undo, "undoing the last change")
         return bindings
 
     def _on_cell(self, event) -> None:

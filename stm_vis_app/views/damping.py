@@ -21,6 +21,7 @@ from bokeh.plotting import figure
 import vis_core as vc
 from stm_vis_app.views.budget import CSS, fmt_hz
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
+from stm_vis_app.wording import number as num
 
 VISCOUS_COLOR, HYSTERETIC_COLOR = "#1f77b4", "#d62728"
 
@@ -110,7 +111,7 @@ class DampingView(View):
 
         lo, hi = cmp.slope_band_hz
         rows = "".join([
-            row("element", f"K = {k:.4g} N/m, C = {c_used:.3g} N·s/m", f"K = {k:.4g} N/m, η = {cmp.loss_factor:.3g}"),
+            row("element", f"K = {num(k, 4)} N/m, C = {num(c_used)} N·s/m", f"K = {num(k, 4)} N/m, η = {num(cmp.loss_factor)}"),
             row("main peak", f"{v.peak_db:+.2f} dB at {fmt_hz(v.peak_hz)}", f"{h.peak_db:+.2f} dB at {fmt_hz(h.peak_hz)}"),
             row(f"roll-off measured {fmt_hz(lo)}–{fmt_hz(hi)}", f"{v.slope_db_per_decade:.1f} dB/decade",
                 f"{h.slope_db_per_decade:.1f} dB/decade"),

@@ -25,12 +25,19 @@ from stm_vis_app.bindings import close_all, entry_binding, field_binding, number
 from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
 from stm_vis_app.safety import safe
 from stm_vis_app.views.budget import CSS, label
+from stm_vis_app.views.clicks import on_click
+from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
+from stm_vis_app.wording import number as num
 
 #: Frequencies of the model curves when nothing is measured [Hz].
 MODEL_FREQ_HZ = np.logspace(0, 4, 400)
 HIST_BINS = 40
+#: rms miss [dB] of a fit beyond which the page says the design is not the stack measured: a
+#: transfer function measured with a few averages scatters by well under 1 dB, so a 3 dB (×1.4)
+#: rms miss is the model's shape, not noise.
+MISFIT_DB = 3.0
 
 
 def compute_measured(inputs) -> dict:
@@ -122,10 +129,10 @@ class MeasuredView(View):
                                          "reading the transmissibility file"), "value")
         self.uff_upload.param.watch(safe(p, lambda e: e.new is not None and p.load_file(e.new, self.uff_upload.filename, "uff"),
                                          "reading the universal file"), "value")
-        self.use.on_click(safe(p, lambda e: self.use_fit(), "using the fitted values"))
+        on_click(self.session, self.use, p, self.use_fit, "using the fitted values")
         self.remove = w.Button(label="Remove the measurement", disabled=p.measurement is None,
                                css_classes=["btn-remove-measurement"], **box)
-        self.remove.on_click(safe(p, lambda e: p.clear_file(), "removing the measurement"))
+        on_click(self.session, self.remove, p, p.clear_file, "removing the measurement")
         self._watcher = p.param.watch(lambda *e: self.message.show(p.error), ["error", "error_count"])
         self._fit = None
         self._build_figures()
@@ -148,7 +155,7 @@ class MeasuredView(View):
         self.bode.line("f", "db", source=self.fit_src, line_color="#c2185b", line_width=2.5, legend_label="fitted model")
         self.hist = figure(name="measured-hist-fig", height=280, sizing_mode="stretch_width", tools=tools,
                            x_axis_label="isolation frequency [Hz]", y_axis_label="draws", min_border_left=60)
-        self.hist.title.text = "Robustness: isolation frequency over the rubber's spread"
+        self.hist.title.text = "Monte Carlo: isolation frequency"  # a longer title was cut on a phone
         self.hist_src = ColumnDataSource(dict(left=[], right=[], top=[]), name="measured-hist-src")
         self.hist.quad(left="left", right="right", top="top", bottom=0, source=self.hist_src, fill_color="#4c78a8",
                        line_color="white", legend_label="Monte Carlo draws")
@@ -156,8 +163,7 @@ class MeasuredView(View):
         self.hist.add_layout(self.nominal)
         for fig in (self.bode, self.hist):
             fig.toolbar.logo = None
-            fig.legend.label_text_font_size = "9pt"
-            fig.legend.location = "bottom_left" if fig is self.bode else "top_right"
+            legend_below(fig)  # inside, the histogram's legend covered its bars
 
     def use_fit(self) -> bool:
         fit = self._fit
@@ -201,25 +207,34 @@ class MeasuredView(View):
                     "magnitude_dB</code> (or <code>magnitude</code> linear), optional <code>phase_deg</code> and "
                     "<code>coherence</code>; or a universal file, dataset 58.</td></tr></table></div>")
         rows = [f"<tr><td>measurement</td><td class='num'>{html.escape(self.part.file_name)}: {m.freq_hz.size} lines, "
-                f"{m.freq_hz[0]:.3g}–{m.freq_hz[-1]:.3g} Hz</td></tr>"]
+                f"{num(m.freq_hz[0])}–{num(m.freq_hz[-1])} Hz</td></tr>"]
         if fit is None:
             return f"<div class='ftt'><table>{''.join(rows)}</table></div>"
         rows.append("<tr><th>parameter</th><th>value ± standard error (95 % interval)</th></tr>")
         for rec in fit.to_records():
-            unit = html.escape(rec["unit"] or "")
-            rows.append(f"<tr><td>{html.escape(rec['name'])}</td><td class='num'>{rec['value']:.4g} ± {rec['stderr']:.2g} {unit}"
-                        f" ({rec['ci_low']:.4g} to {rec['ci_high']:.4g})</td></tr>")
+            unit = html.escape("" if rec["unit"] in (None, "-") else rec["unit"])  # a loss factor has no unit
+            rows.append(f"<tr><td>{html.escape(rec['name'])}</td><td class='num'>{num(rec['value'], 4)} ± {num(rec['stderr'], 2)} {unit}"
+                        f" ({num(rec['ci_low'], 4)} to {num(rec['ci_high'], 4)})</td></tr>")
         sel = fit.selection
         if sel is not None:
             verdict = "the data prefer it" if sel.distinguishable else "both models are supported"
-            rows.append(f"<tr><td>damping model ({sel.criterion})</td><td class='num'>{sel.chosen}: ΔAIC = {sel.delta_aic:.3g}, "
+            rows.append(f"<tr><td>damping model ({sel.criterion})</td><td class='num'>{sel.chosen}: ΔAIC = {num(sel.delta_aic)}, "
                         f"{verdict}</td></tr>")
         else:
             rows.append(f"<tr><td>damping model</td><td class='num'>{fit.damping_model} (as chosen)</td></tr>")
+        chi2 = (num(fit.reduced_chi_square) if np.isfinite(fit.reduced_chi_square)
+                else "not known (the file gives no number of averages)")
         rows.append(f"<tr><td>residual: rms of the normalised residual; reduced χ²</td><td class='num'>"
-                    f"{float(np.sqrt(np.mean(fit.normalised_residual ** 2))):.3g}; {fit.reduced_chi_square:.3g} "
+                    f"{num(float(np.sqrt(np.mean(fit.normalised_residual ** 2))))}; {chi2} "
                     f"({fit.n_points} points, {fit.dof} dof)</td></tr>")
-        return f"<div class='ftt measured-fit' data-model='{fit.damping_model}'><table>{''.join(rows)}</table></div>"
+        miss_db = float(np.sqrt(np.mean(np.asarray(fit.residual_db, dtype=float) ** 2)))
+        warn = ""
+        if miss_db > MISFIT_DB:
+            warn = (f"<div class='fail measured-misfit'>The fitted model misses the measurement by {num(miss_db, 2)} dB rms: "
+                    "the fit changes only K and C/η, so check that the design's number of stages and plate masses are "
+                    "those of the stack measured (open a link of the stack as built, or set the per-stage masses under Controls).</div>")
+        return (f"<div class='ftt measured-fit' data-model='{fit.damping_model}' data-miss-db='{miss_db:.4g}'><table>"
+                f"{''.join(rows)}</table>{warn}</div>")
 
     def _mc_html(self, mc, fitted: bool) -> str:
         lo, hi = mc.probability_interval
@@ -231,7 +246,7 @@ class MeasuredView(View):
                 f"<tr><td>P(meets {html.escape(mc.requirement)})</td><td class='num' style='width:45%'>{100 * mc.probability:.1f} % ± "
                 f"{100 * mc.probability_stderr:.1f} % (95 %: {100 * lo:.1f}–{100 * hi:.1f} %)</td></tr>"
                 f"<tr><td>isolation frequency at {mc.isolation_db:g} dB: 5 / 50 / 95 %</td><td class='num'>"
-                f"{q[0]:.4g} / {q[1]:.4g} / {q[2]:.4g} Hz</td></tr></table></div>")
+                f"{num(q[0], 4)} / {num(q[1], 4)} / {num(q[2], 4)} Hz</td></tr></table></div>")
 
     def panel(self) -> pn.Row:
         wd = self.widgets

@@ -28,8 +28,11 @@ from stm_vis_app.bindings import close_all, entry_binding, field_binding, number
 from stm_vis_app.rubber_inputs import FROM_HEADER, RubberInputs
 from stm_vis_app.safety import safe
 from stm_vis_app.views.budget import CSS, label
+from stm_vis_app.views.clicks import on_click
+from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
+from stm_vis_app.wording import number as num
 
 
 def use_in_design(state) -> bool:
@@ -96,7 +99,7 @@ class RubberView(View):
                                           "reading the force–deflection file"), "value")
         self.ring_upload.param.watch(safe(r, lambda e: e.new is not None and r.ring_file(e.new, self.ring_upload.filename),
                                           "reading the ring-down file"), "value")
-        self.use.on_click(safe(r, lambda e: use_in_design(self.state), "using the measured rubber"))
+        on_click(self.session, self.use, r, lambda: use_in_design(self.state), "using the measured rubber")
         self._watcher = r.param.watch(lambda *e: self.message.show(r.error), ["error", "error_count"])
 
     @property
@@ -127,8 +130,7 @@ class RubberView(View):
         for fig, what in ((self.load_fig, "No force–deflection file yet:\nchoose one on the left\n(columns force_N, deflection_mm)."),
                           (self.ring_fig, "No ring-down record yet:\nchoose one on the left\n(columns time_s, displacement_um).")):
             fig.toolbar.logo = None
-            fig.legend.label_text_font_size = "9pt"
-            fig.legend.location = "top_left" if fig is self.load_fig else "top_right"
+            legend_below(fig)  # inside, the ring-down's legend covered the record
             fig.legend.visible = False
             note = Label(x=12, y=12, x_units="screen", y_units="screen", text=what, text_font_size="9.5pt",
                          text_color="#57606a", name="rubber-placeholder")
@@ -175,21 +177,21 @@ class RubberView(View):
         rows = []
         if k is not None:
             rows.append(f"<tr><td>K (force–deflection, {k.n_points} pairs, {html.escape(r.load_name)})</td>"
-                        f"<td class='num'>{k.stiffness:.4g} ± {k.stderr:.2g} N/m</td></tr>")
+                        f"<td class='num'>{num(k.stiffness, 4)} ± {num(k.stderr, 2)} N/m</td></tr>")
             rows.append(f"<tr><td>fit: R², seating offset δ₀</td><td class='num'>{k.r_squared:.5f}, {k.offset_m * 1e6:.3g} µm</td></tr>")
         if fit is not None:
             rows.append(f"<tr><td>C, whole-record damped-sine fit ({fit.n_samples} samples, {html.escape(r.ring_name)})</td>"
-                        f"<td class='num'>{fit.damping:.4g} ± {fit.damping_stderr:.2g} N·s/m</td></tr>")
+                        f"<td class='num'>{num(fit.damping, 4)} ± {num(fit.damping_stderr, 2)} N·s/m</td></tr>")
             rows.append(f"<tr><td>C, paper's formula −(2M/t)·ln(X/X₀), first and last cycle</td>"
-                        f"<td class='num'>{r.paper_c:.4g} N·s/m</td></tr>")
+                        f"<td class='num'>{num(r.paper_c, 4)} N·s/m</td></tr>")
             rows.append(f"<tr><td>η ≈ 2ζ (ζ = {fit.damping_ratio:.3g}); log decrement δ</td>"
                         f"<td class='num'>{fit.loss_factor:.4g}; {fit.log_decrement:.4g}</td></tr>")
             rows.append(f"<tr><td>ring frequency f_d; dynamic K = M(ω_d² + σ²)</td>"
-                        f"<td class='num'>{fit.damped_frequency_hz:.4g} Hz; {fit.stiffness:.4g} N/m</td></tr>")
+                        f"<td class='num'>{num(fit.damped_frequency_hz, 4)} Hz; {num(fit.stiffness, 4)} N/m</td></tr>")
         m = r.measured()
         if k is None and fit is None and m is not None:
             rows.append(f"<tr><td>measured values from the link (the files are not in a link)</td><td class='num'>"
-                        f"K {m['stiffness']:.4g} N/m, C {m['damping']:.4g} N·s/m, η {m['loss_factor']:.4g}</td></tr>")
+                        f"K {num(m['stiffness'], 4)} N/m, C {num(m['damping'], 4)} N·s/m, η {num(m['loss_factor'], 4)}</td></tr>")
         if not rows:
             rows.append("<tr><td class='note'>No measurement yet. Force–deflection CSV: <code>force_N, deflection_mm</code>; "
                         "ring-down CSV: <code>time_s, displacement_um</code> (any displacement unit; only ratios matter).</td></tr>")

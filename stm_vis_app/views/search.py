@@ -24,8 +24,8 @@ synchronously.
 from __future__ import annotations
 
 import html
-import math
 import logging
+import math
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -34,21 +34,30 @@ from functools import partial
 import numpy as np
 import panel as pn
 from bokeh.core.properties import value
-from bokeh.models import (CDSView, ColumnDataSource, FixedTicker, GroupFilter, HoverTool, Label, LabelSet, Legend, LegendItem,
-                          NumeralTickFormatter)
+from bokeh.models import (
+    CDSView,
+    ColumnDataSource,
+    FixedTicker,
+    GroupFilter,
+    HoverTool,
+    Label,
+    LabelSet,
+    Legend,
+    LegendItem,
+    NumeralTickFormatter,
+)
 from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import search_worker
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
-from stm_vis_app.coerce import entry_text
-from stm_vis_app.coerce import InputError
+from stm_vis_app.coerce import InputError, entry_text
 from stm_vis_app.floor_inputs import CRITERIA
 from stm_vis_app.rubber_inputs import measured_of
-from stm_vis_app.safety import safe
 from stm_vis_app.scheduler import MAX_SEARCHES
 from stm_vis_app.search_inputs import MATERIAL_CHOICES, RUBBER_CHOICES, SearchInputs, material_keys
 from stm_vis_app.views.budget import CSS, fmt_hz
+from stm_vis_app.views.clicks import on_click
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 
@@ -109,23 +118,25 @@ def points_for(result: vc.DesignSearchResult, requirement=None) -> dict:
     )
 
 
-#: Size of an "n = k" label as fractions of the plot's width and height (about 50 × 18 px of the
-#: ≈ 520 × 260 px plot area at 1400 px): labels that would overlap one already placed, or run off
-#: the plot's right edge, move along their band.
-BAND_LABEL_BOX = (0.1, 0.07)
+#: Size of an "n = k" label as fractions of the plot's width and height on the narrowest screen
+#: (about 42 × 18 px of the ≈ 235 × 300 px plot area on a 390 px phone; a fraction of a wider
+#: plot is larger than needed, never smaller): labels that would overlap one already placed, or
+#: run off the plot's right edge, move along their band.
+BAND_LABEL_BOX = (0.18, 0.07)
 
 
-#: Width of one character of a 9–10 pt label as a fraction of the plot's width (≈ 6.5 px of 520).
-LABEL_CHAR_WIDTH = 0.0125
+#: Width of one character of a 9–10 pt label as a fraction of the plot's width on a phone
+#: (≈ 6.5 px of 235).
+LABEL_CHAR_WIDTH = 0.028
 
 
 def best_label_text(result: vc.DesignSearchResult) -> str:
-    """The label beside the lightest passing design's star."""
+    """The label beside the lightest passing design's star: short, so that it fits beside the star
+    on a phone (the summary above the plot gives the plates and the rubber)."""
     i = result.best_index
     if i is None:
         return ""
-    on = f" on {result.rubber_labels[i]}" if len(result.rubbers) > 1 else ""
-    return f"n = {int(result.n_stages[i])}, {result.plate_mass_kg[i] * 1e3:.3g} g plates{on}, {result.total_mass_kg[i]:.3g} kg"
+    return f"n = {int(result.n_stages[i])}, {result.total_mass_kg[i]:.3g} kg"
 
 
 def _unit_frame(result: vc.DesignSearchResult, x: np.ndarray):
@@ -140,26 +151,34 @@ def _unit_frame(result: vc.DesignSearchResult, x: np.ndarray):
 
 
 def best_label_box(result: vc.DesignSearchResult, requirement=None):
-    """(left, right, bottom, top) of the best design's label in the unit frame, and whether it
-    goes left of the star (it would run off the plot's right edge otherwise); None without a best."""
+    """(left, right, bottom, top) of the best design's label in the unit frame, and where it goes:
+    "right" of the star, "left" of it when it would run off the plot's right edge, or "above" it,
+    centred, when it fits on neither side; (None, "right") without a best."""
     x, _ = x_of(result, requirement)
     ok, u, v = _unit_frame(result, x)
     b = result.best_index
     if b is None or not ok[b]:
-        return None, False
+        return None, "right"
     width = 0.03 + LABEL_CHAR_WIDTH * len(best_label_text(result))
     h = BAND_LABEL_BOX[1]
-    if u[b] + width > 1.0:
-        return (u[b] - width, u[b], v[b] - h, v[b] + h), True
-    return (u[b], u[b] + width, v[b] - h, v[b] + h), False
+    if u[b] + width <= 1.0:
+        return (u[b], u[b] + width, v[b] - h, v[b] + h), "right"
+    if u[b] - width >= 0.0:
+        return (u[b] - width, u[b], v[b] - h, v[b] + h), "left"
+    return (u[b] - width / 2, u[b] + width / 2, v[b], v[b] + 2 * h), "above"
+
+
+#: The best label's (text_align, x_offset, y_offset [px]) for each place of best_label_box.
+BEST_LABEL_PLACES = {"right": ("left", 12, -4), "left": ("right", -14, -4), "above": ("center", 0, 12)}
 
 
 def band_labels_for(result: vc.DesignSearchResult, requirement=None) -> dict:
     """One "n = k" label per band of designs (one n on one rubber), placed on the band's lightest
     design whose label does not overlap one already placed (in the plot's log–log frame); a band
     that lies under others all along (gap-noise bands of one total mass coincide) goes unlabelled
-    rather than printed over them; its points still say their n on hover. The lightest passing
-    design's own label (right of its star) is kept clear too."""
+    rather than printed over them; its points still say their n on hover. A label stays inside
+    the plot (past its right edge or its top it was cut). The lightest passing design's own
+    label (beside its star) is kept clear too."""
     x, _ = x_of(result, requirement)
     ok, u, v = _unit_frame(result, x)
     if not ok.any():
@@ -176,7 +195,7 @@ def band_labels_for(result: vc.DesignSearchResult, requirement=None) -> dict:
             band = band[np.argsort(result.total_mass_kg[band], kind="stable")]
             for j in band:
                 box = (u[j], u[j] + w, v[j], v[j] + h)
-                if box[1] <= 1.0 and all(box[1] <= o[0] or o[1] <= box[0] or box[3] <= o[2] or o[3] <= box[2] for o in boxes):
+                if box[1] <= 1.0 and box[3] <= 1.0 and all(box[1] <= o[0] or o[1] <= box[0] or box[3] <= o[2] or o[3] <= box[2] for o in boxes):
                     boxes.append(box)
                     xs.append(float(x[j]))
                     ys.append(float(result.total_mass_kg[j]))
@@ -304,8 +323,8 @@ class SearchView(View):
         self.message = MessagePane("msg-search", "danger", margin=(2, 8))
         self.summary = pn.pane.HTML("", css_classes=["search-summary"], stylesheets=[CSS], sizing_mode="stretch_width",
                                     margin=(4, 8))
-        self.run_button.on_click(safe(s, lambda e: self.run(), "starting the search"))
-        self.load_best.on_click(safe(s, lambda e: self.load_best_design(), "loading the best design"))
+        on_click(self.session, self.run_button, s, self.run, "starting the search")
+        on_click(self.session, self.load_best, s, self.load_best_design, "loading the best design")
         self._watcher = s.param.watch(lambda *e: self.message.show(s.error), ["error", "error_count"])
         self._build_figure()
         self.result: vc.DesignSearchResult | None = None
@@ -343,8 +362,8 @@ class SearchView(View):
         # plot's range always reaches it (a target far from every design stays in view).
         self.req_src = ColumnDataSource(dict(x=[], mass=[]), name="search-requirement-src")
         req = self.fig.line("x", "mass", source=self.req_src, line_color="#1f3b73", line_dash="dashed", line_width=1.5)
-        self.best_label = Label(x=1, y=1, text="", text_font_size="10pt", text_color="#5c4400", x_offset=12, y_offset=-4,
-                                background_fill_color="white", background_fill_alpha=0.8, visible=False)
+        self.best_label = Label(x=1, y=1, text="", text_font_size="9pt", text_color="#5c4400", x_offset=12, y_offset=-4,
+                                background_fill_color="white", background_fill_alpha=0.8, visible=False, name="search-best-label")
         self.fig.add_layout(self.best_label)
         self.fig.add_tools(HoverTool(renderers=pts, tooltips=[("design", "n = @n, plate @plate{0.000} kg"), ("rubber", "@rubber"),
                                                                  ("total mass", "@mass{0.000} kg"), ("isolation", "@iso{0,0.0} Hz"),
@@ -364,7 +383,7 @@ class SearchView(View):
         self.rubber_items = [LegendItem(label=f"rubber {i + 1}", renderers=[r], visible=False)
                              for i, r in enumerate(self.rubber_keys)]
         for legend in (Legend(items=status_items), Legend(items=mark_items),
-                       Legend(items=self.rubber_items, name="search-rubber-legend")):
+                       Legend(items=self.rubber_items, name="search-rubber-legend", ncols=2)):  # 3 names overran a phone's row
             legend.orientation = "horizontal"
             legend.label_text_font_size = "9pt"
             legend.margin = 2
@@ -437,12 +456,22 @@ class SearchView(View):
             s.refuse("The server is busy with other users' searches; try again in a moment.")
             return False
         self.run_state = "running"
-        s.error = ""
-        self.message.show("")
-        self.progress.param.update(value=0, visible=True)
-        self.run_button.disabled = True
-        self._render_summary()
-        self.session.status.render()
+        try:
+            s.error = ""
+            self.message.show("")
+            self.progress.param.update(value=0, visible=True)
+            self.run_button.disabled = True
+            self._render_summary()
+            self.session.status.render()
+        except Exception:
+            # (seen once: Bokeh refused a change of the status element, "_pending_writes should be
+            # non-None"): the search never started, so the page must not say it runs
+            self.run_state = "failed"
+            self.run_button.disabled = False
+            self.progress.visible = False
+            if doc is not None and pool is not None:
+                pool.end_search(cancel)
+            raise
         if doc is None:
             try:
                 result = self._search(job, self._progress)
@@ -537,9 +566,9 @@ class SearchView(View):
                 i = result.best_index
                 bx, mass = float(x[i]), float(result.total_mass_kg[i])
                 self.best_src.data = dict(x=[bx], mass=[mass])
-                left = best_label_box(result, req)[1]
+                align, dx, dy = BEST_LABEL_PLACES[best_label_box(result, req)[1]]
                 self.best_label.update(x=bx, y=mass, visible=True, text=best_label_text(result),
-                                       text_align="right" if left else "left", x_offset=-14 if left else 12)
+                                       text_align=align, x_offset=dx, y_offset=dy)
             else:
                 self.best_src.data = dict(x=[math.nan], mass=[math.nan])  # the legend's star still shows
                 self.best_label.visible = False

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import vis_core as vc
-from stm_vis_app import persistence
+from stm_vis_app import persistence, wording
 from stm_vis_app.page import Page
 
 TRUE = vc.Stack.uniform(4, 0.05, 6.0e4, 0.0, 0.25)  # hysteretic rubber: K 6e4 N/m, η 0.25
@@ -58,8 +58,25 @@ def test_upload_overlays_the_measurement_and_fits_the_known_rubber(tab, measured
     assert abs(eta - 0.25) < 4 * eta_se + 1e-3 * 0.25, (eta, eta_se)
     table = v.fit_table.object
     assert "±" in table and "ΔAIC" in table and "hysteretic" in table and "reduced χ²" in table
-    for rec in fit.to_records():
-        assert f"{rec['value']:.4g} ± {rec['stderr']:.2g}" in table
+    for rec in fit.to_records():  # as a person writes them: 60300, not 6.03e+04; a real minus sign
+        assert f"{wording.number(rec['value'], 4)} ± {wording.number(rec['stderr'], 2)}" in table
+    assert "e+" not in table and "e-" not in table and "nan" not in table, table
+    assert "not known (the file gives no number of averages)" in table  # this file has none: χ² cannot be told
+    assert "measured-misfit" not in table  # the design is the stack measured: no word against the fit
+
+
+def test_a_design_that_is_not_the_stack_measured_is_named(tab, measured_csv):
+    """Fitted against a design of other masses and another n, the model cannot follow the
+    measurement whatever K and η are: the table says so, and what to check."""
+    p, v, part = tab
+    assert p.state.design.submit(n=8, mass=0.21)
+    assert part.load_file(measured_csv, "stack.csv", "csv"), part.error
+    miss = float(re.search(r"data-miss-db='([^']+)'", v.fit_table.object).group(1))
+    assert miss > 3.0, miss  # MISFIT_DB: beyond the scatter of a measured transfer function
+    assert "measured-misfit" in v.fit_table.object and "number of stages and plate masses" in v.fit_table.object
+    assert p.state.design.submit(n=4, mass=0.05)  # the stack as built: the fit follows it again
+    assert "measured-misfit" not in v.fit_table.object
+    assert float(re.search(r"data-miss-db='([^']+)'", v.fit_table.object).group(1)) < 1.0
 
 
 def test_the_fitted_values_go_into_the_design(tab, measured_csv):

@@ -21,7 +21,7 @@ import vis_core as vc
 from stm_vis_app import scheduler as sch
 from stm_vis_app.coerce import entry_text
 from stm_vis_app.page import Page
-from stm_vis_app.search_inputs import RUBBER_CHOICES
+from stm_vis_app.search_inputs import NO_MEASURED_RUBBER, RUBBER_CHOICES
 from stm_vis_app.views import search as search_module
 from stm_vis_app.views.registry import tabs
 from stm_vis_app.views.rubber import use_in_design
@@ -94,7 +94,7 @@ def test_gap_noise_requirement_with_measured_rubber(search):
     s = search
     assert s.inputs_part.submit(rubber="measured")
     assert not s.run()  # nothing measured yet
-    assert "Rubber tab" in s.inputs_part.error and s.run_state == "idle"
+    assert s.inputs_part.error == NO_MEASURED_RUBBER and s.run_state == "idle"  # a sentence, not "rubber cannot be 'measured'"
     assert s.inputs_part.submit(rubber="custom", stiffness=2e4, damping=1.0, requirement="gap noise", criterion="VC-E",
                            target_pm=10.0, max_stages=5, n_plate_masses=15)
     assert s.run()
@@ -136,7 +136,7 @@ def check_band_labels(r, labels, x, at_least):
     v = (np.log10(labels["mass"]) - lm.min()) / (lm.max() - lm.min())
     w, h = search_module.BAND_LABEL_BOX
     for a in range(len(u)):
-        assert u[a] + w <= 1.0 + 1e-12  # within the plot
+        assert u[a] + w <= 1.0 + 1e-12 and v[a] + h <= 1.0 + 1e-12  # within the plot (right edge and top)
         for b in range(a):
             assert abs(u[a] - u[b]) >= w - 1e-12 or abs(v[a] - v[b]) >= h - 1e-12
 
@@ -376,6 +376,46 @@ def test_bad_rubber_files_keep_the_previous_measurement(page, body, words):
     assert "<i>" not in msg and "&lt;i&gt;" in msg  # markup escaped
 
 
+def test_a_refused_rubber_file_is_one_sentence_also_when_new_units_reread_it(page):
+    v, r = rubber_tab(page)
+    body = b"force, deflection\n1, 12.3\n2, 24.6\n3, 36.9\n"
+    assert not r.load_file(body, "x.csv")  # no units in the header, none chosen
+    first = r.error
+    assert first.startswith("File 'x.csv' could not be used: ") and first.endswith("The previous measurement is kept.")
+    assert ".." not in first and "cannot be" not in first, first
+    good, *_ = load_csv()
+    assert r.load_file(good, "good.csv")
+    assert r.error == ""  # the file that was refused is answered by the next one read
+    r.load_bytes, r.load_name = body, "x.csv"  # a file kept, then a unit that cannot read it
+    assert not r.submit(force_unit="N")
+    assert r.error.startswith("File 'x.csv' could not be used: ") and r.error.endswith("kept.") and ".." not in r.error, r.error
+
+
+def test_an_unknown_material_in_a_link_is_named_with_the_list(search):
+    assert not search.inputs_part.submit(materials="viton,nope")
+    err = search.inputs_part.error
+    assert err.startswith("also search cannot be 'viton':")
+    for key, label in search_module.MATERIAL_CHOICES.items():  # every key with the name the page shows for it
+        assert f"{key} for {label}" in err, err
+
+
+def test_the_best_design_label_fits_beside_its_star_on_a_phone(monkeypatch):
+    """The star's label is placed where it fits in the plot's width (estimated for a phone's
+    ≈ 235 px plot area): right of the star, left of it, or centred above it when it is too long
+    for either side."""
+    r = type("R", (), dict(best_index=1, n_stages=np.array([3, 4, 5]), total_mass_kg=np.array([1.0, 1.68, 3.0]),
+                          rubbers=[None], rubber_labels=["a"] * 3))()
+    assert search_module.best_label_text(r) == "n = 4, 1.68 kg"
+    for u_best, char_width, place in ((0.05, None, "right"), (0.97, None, "left"), (0.5, 0.05, "above")):
+        x = np.array([1.0, 10 ** (2 * u_best), 100.0])  # two decades: u = log10(x) / 2
+        monkeypatch.setattr(search_module, "x_of", lambda result, req, x=x: (x, ""))
+        if char_width:  # a label longer than half the plot (0.03 + 14 × 0.05 of its width)
+            monkeypatch.setattr(search_module, "LABEL_CHAR_WIDTH", char_width)
+        box, where = search_module.best_label_box(r)
+        assert where == place, (u_best, box, where)
+        assert -1e-12 <= box[0] and box[1] <= 1 + 1e-12, (u_best, box, where)  # inside the plot
+
+
 def test_unit_chosen_in_page_rereads(page):
     v, r = rubber_tab(page)
     body = b"force, deflection\n1, 12.3\n2, 24.6\n3, 36.9\n4, 49.3\n"
@@ -529,3 +569,43 @@ def test_a_search_in_a_child_process_is_terminated_when_its_session_ends(monkeyp
     p.close()
     assert wait_for(lambda: not pool.searches, doc, seconds=20)
     assert wait_for(lambda: not any(c.is_alive() for c in multiprocessing.active_children()), doc, seconds=20)
+
+
+def test_canary_panel_runs_coroutines_unlocked():
+    """stm_vis_app/views/clicks.py runs button handlers in a locked next tick because Panel's
+    ``State.execute`` hands a coroutine (a click behind a pending widget change) to param's async
+    executor, outside Bokeh's document lock (holoviz/panel#5999). When this fails, Panel changed
+    that path: check whether the workaround is still needed."""
+    assert "async_executor" in inspect.getsource(type(pn.state).execute)
+    assert "_event_coroutine" in inspect.getsource(pn.reactive.Reactive._server_event)
+
+
+def test_button_handlers_run_in_a_tick_of_the_document(page, monkeypatch):
+    """A click queues its handler with SessionScheduler.call_soon (a locked tick when served)
+    instead of running it inside Panel's event callback."""
+    queued = []
+    monkeypatch.setattr(page.scheduler, "call_soon", queued.append)
+    for tab in ("search", "rubber", "measured"):
+        page.open_tab(tab)
+    s = page.views["search"]
+    buttons = [s.run_button, s.load_best, page.views["rubber"].use, page.views["measured"].use,
+               page.views["measured"].remove, page.views["controls"].undo, page.views["controls"].pin]
+    for b in buttons:
+        b.clicks += 1
+    assert len(queued) == len(buttons) and s.run_state == "idle"  # nothing ran inside the click
+    queued[0]()  # the tick: the search runs (synchronously here, without a server)
+    assert s.run_state == "done" and s.result is not None
+
+
+def test_rubber_and_measured_legends_sit_below_their_plots(page):
+    """Inside the plot area a legend covered the ring-down record (it fills its frame) and the
+    histogram's bars: each legend of these tabs is laid out below its plot."""
+    for tab in ("rubber", "measured"):
+        page.open_tab(tab)
+    figs = [page.views["rubber"].load_fig, page.views["rubber"].ring_fig, page.views["measured"].bode,
+            page.views["measured"].hist]
+    for fig in figs:
+        legends = [r for r in fig.renderers + fig.center + fig.below if type(r).__name__ == "Legend"]
+        assert legends and all(lg in fig.below for lg in legends), fig.name
+        assert all(item.label for lg in legends for item in lg.items)
+    assert len(page.views["measured"].hist.title.text) <= 40  # a longer title was cut on a phone

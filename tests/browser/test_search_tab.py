@@ -77,3 +77,55 @@ def test_gap_noise_search_over_two_rubbers(browser, dashboard_server):
         pytest.fail(f"{diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name}; "
                     "kept test-artifacts/search-gap-two-rubbers.*.png", pytrace=False)
     assert not math.isnan(diff.fraction)
+
+
+#: The plot's state in the page: its frame's width, the x range (log axis), the best design's
+#: label (text, anchor, alignment, offset) and the width its text takes in the label's font.
+PLOT_STATE_JS = """() => {
+  const doc = Bokeh.documents[0];
+  const fig = doc.get_model_by_name('search-fig'), lab = doc.get_model_by_name('search-best-label');
+  const c = document.createElement('canvas').getContext('2d');
+  c.font = `${lab.text_font_style} ${lab.text_font_size} ${lab.text_font}`;
+  return {inner_width: fig.inner_width, start: fig.x_range.start, end: fig.x_range.end, x: lab.x, text: lab.text,
+          align: lab.text_align, x_offset: lab.x_offset, visible: lab.visible, text_px: c.measureText(lab.text).width};
+}"""
+
+
+def test_phone_search_plot_keeps_its_labels_inside(browser, dashboard_server):
+    """On a 390 px phone: the search plot at the screen's width with no sideways scrolling, the best
+    design's label inside the plot's frame (it ran off the right edge), and the rubbers' key in
+    rows that fit."""
+    ctx = bh.new_context(browser, {"width": 390, "height": 844}, mobile=True)
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(60_000)
+        console = bh.ConsoleLog(page)
+        # gap noise under VC-C with a 5 pm target over both viton materials: some designs pass
+        bh.open_dashboard(page, f"{dashboard_server.url}?preset=viton&s_np=25&s_n=8&s_req=gap%20noise&s_gap=5"
+                                "&s_mat=viton_ligo_hysteretic")
+        open_tab(page, "search")
+        runs = ftt_status(page)["searchRuns"]
+        page.locator(".btn-run-search button").first.click()
+        wait_ftt(page, "Number(d.searchRuns) > arg && d.searchState === 'done'", runs)
+        page.locator(".plot-search").first.scroll_into_view_if_needed()
+        bh.wait_for_quiet(page, quiet_ms=500)
+        state = page.evaluate(PLOT_STATE_JS)
+        widths = page.evaluate("() => [document.documentElement.scrollWidth, document.documentElement.clientWidth]")
+        plot_w = page.locator(".plot-search").first.bounding_box()["width"]
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / "search-phone.png"))  # to look at, pass or fail
+        assert console.errors() == [], console.errors()
+    finally:
+        ctx.close()
+    assert widths[0] <= widths[1], widths  # no sideways scrolling
+    assert plot_w >= 390 - 40, plot_w  # the plot at the screen's width (less the tab's margins)
+    assert state["visible"] and state["text"].startswith("n = "), state
+    # views/search.py sizes the label for a plot frame of at least ≈ 235 px
+    assert state["inner_width"] >= 225, state
+    lo, hi = math.log10(state["start"]), math.log10(state["end"])
+    anchor = (math.log10(state["x"]) - lo) / (hi - lo) * state["inner_width"]
+    w = state["text_px"] + 8  # the label's text and its background's padding (Bokeh: 4 px a side)
+    left, right = {"left": (anchor + state["x_offset"], anchor + state["x_offset"] + w),
+                   "right": (anchor + state["x_offset"] - w, anchor + state["x_offset"]),
+                   "center": (anchor - w / 2, anchor + w / 2)}[state["align"]]
+    assert 0 <= left and right <= state["inner_width"], (left, right, state)
