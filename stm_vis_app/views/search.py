@@ -469,6 +469,7 @@ class SearchView(View):
             self.run_state = "failed"
             self.run_button.disabled = False
             self.progress.visible = False
+            self._render_summary()
             if doc is not None and pool is not None:
                 pool.end_search(cancel)
             raise
