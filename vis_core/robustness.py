@@ -404,14 +404,15 @@ def _base_points(lo, hi, b: int) -> np.ndarray:
     return lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, nb)[None, :]
 
 
-def _mode_points(modes_hz, zeta, lo, hi) -> np.ndarray:
+def _mode_points(modes_hz, zeta, lo, hi, cols=slice(None)) -> np.ndarray:
     """MODE_POINTS points at each of the given modes, clipped to [lo, hi], (B, k·MODE_POINTS) [Hz]:
-    point by point the same values for any subset of the modes."""
+    point by point the same values for any subset of the modes, or of the points (``cols``, the
+    points' indices: (B, k·len(cols)))."""
     b = modes_hz.shape[0]
     lo = np.broadcast_to(np.asarray(lo, dtype=float), (b,))
     hi = np.broadcast_to(np.asarray(hi, dtype=float), (b,))
     z = np.clip(zeta, 1e-6, 1.0)
-    t = np.linspace(-1.0, 1.0, MODE_POINTS)
+    t = np.linspace(-1.0, 1.0, MODE_POINTS)[cols]
     reach = np.arcsinh(MODE_REACH / z)
     pts = modes_hz[:, :, None] * np.exp(z[:, :, None] * np.sinh(reach[:, :, None] * t))
     return np.clip(pts.reshape(b, -1), lo[:, None], hi[:, None])
@@ -1052,14 +1053,18 @@ def _search_chunk(
 
 
 #: The runs of the full grid that :func:`_gap_verdicts` sums first, stage by stage, by index of
-#: the first mode's MODE_POINTS points: its centre (t within ±0.3, about its half-power band
-#: for ζ from 0.02 to 0.15), then the rest of its points. (A narrower or wider centre, or a
-#: third stage, measured within noise of this on the benchmark's searches.)
-_CENTRE_RUN = (14, 26)
+#: the first mode's MODE_POINTS points: its peak (three points, t within ±0.05: a pair failing by
+#: orders of magnitude, as every viscous pair of the benchmark does, fails there), its centre (t
+#: within ±0.3, about its half-power band for ζ from 0.02 to 0.15), then the rest of its points.
+_CENTRE_RUN = (19, 21)
 _FIRST_MODE_STAGES = (
     (_CENTRE_RUN,),
-    ((0, _CENTRE_RUN[0]), (_CENTRE_RUN[1], MODE_POINTS - 1)),
+    ((14, _CENTRE_RUN[0]), (_CENTRE_RUN[1], 26)),
+    ((0, 14), (26, MODE_POINTS - 1)),
 )
+#: The same for the hysteretic path (:func:`_hysteretic_gap_verdicts`), whose |T| at the mode points
+#: costs nothing per pair: its peak (ζ ≈ 0.15) rejects few pairs alone, so it starts with the centre.
+_SHARED_FIRST_MODE_STAGES = (((14, 26),), ((0, 14), (26, MODE_POINTS - 1)))
 
 
 #: Relative margin of a verdict from a partial sum: a partial sum is rejected only when it
@@ -1094,14 +1099,11 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
     limit = req.target_m**2 * (1.0 + _VERDICT_MARGIN)
     modes_hz, zeta = _modes(masses, k, c, eta) if modes is None else modes
     nodes = s.floor_nodes
-    first = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
-    second = _mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
-    # the second mode's points inside the first's span are its lowest ones (ascending): a prefix
-    second = second[:, : int((second <= first[:, -1:]).sum(axis=1).max(initial=0))]
+    ends = _mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi, [0, MODE_POINTS - 1])  # the first mode's span
     base = _base_points(lo, hi, 1)[0]
     ok = np.ones(b, dtype=bool)
     if n > 2:  # a third mode's points inside the first mode's: that row takes its whole grid
-        ok = modes_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > first[:, -1]
+        ok = modes_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > ends[:, 1]
     open_rows = ok.copy()
     power = np.zeros(b)
     for runs in _FIRST_MODE_STAGES:
@@ -1109,8 +1111,9 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
         if r.size == 0:
             break
         mm = masses[r] if masses.ndim > 1 else masses
-        for i0, i1 in runs:
-            pts = _run_points(first[r], i0, i1, second[r], base)
+        for i0, i1 in runs:  # only the first mode's points i0 … i1, and the second's where they reach
+            first = _mode_points(modes_hz[r, :1], zeta[r, :1], lo, hi, slice(i0, i1 + 1))
+            pts = _run_points(first, 0, i1 - i0, _second_mode_candidates(modes_hz[r], zeta[r], lo, hi, first), base)
             power[r] += _gap_power(pts, _log10_response(mm, k[r], c[r], eta[r], pts), floor, s.head_f0, s.head_q, nodes)
         open_rows[r] = power[r] <= limit
     # the rows whose first mode's span is summed and still open: the rest of their grid, the
@@ -1122,7 +1125,7 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
     rest = np.nonzero(ok & (power <= limit))[0]
     if rest.size:
         grid = _response_grid(modes_hz[rest], zeta[rest], lo, hi)
-        for part in _grid_parts(grid, first[rest, 0], first[rest, -1]):
+        for part in _grid_parts(grid, ends[rest, 0], ends[rest, 1]):
             j = np.nonzero(power[rest] <= limit)[0]
             if j.size == 0:
                 break
@@ -1141,6 +1144,24 @@ def _gap_verdicts(masses, k, c, eta, s: _Settings, modes=None) -> np.ndarray:
         rms = _gap_rms(g, _log10_response(mm, k[r], c[r], eta[r], g), floor, s.head_f0, s.head_q)
         passes[r] = rms <= req.target_m
     return passes
+
+
+def _second_mode_candidates(modes_hz, zeta, lo, hi, first) -> np.ndarray:
+    """The second mode's points that may lie within the run ``first`` (B, w) of the first mode's
+    points, (B, j) [Hz]: its lowest ones (a prefix; the lowest is f_2·e^{−MODE_REACH}), computed
+    only for the rows that reach that far (the others get +inf, outside every run)."""
+    b = modes_hz.shape[0]
+    if modes_hz.shape[1] < 2:
+        return np.zeros((b, 0))
+    reach = modes_hz[:, 1] * np.exp(-MODE_REACH) * (1.0 - 1e-9) <= first[:, -1]
+    if not np.any(reach):
+        return np.zeros((b, 0))
+    i = np.nonzero(reach)[0]
+    pts = _mode_points(modes_hz[i, 1:2], zeta[i, 1:2], lo, hi)
+    width = max(1, int((pts <= first[i, -1:]).sum(axis=1).max()))
+    out = np.full((b, width), np.inf)
+    out[i] = pts[:, :width]
+    return out
 
 
 #: Pairs (designs × draws) of one block of :func:`_hysteretic_gap_verdicts` (its work arrays
@@ -1189,6 +1210,13 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
     nodes = s.floor_nodes
     z_static = element_stiffness(k, c, eta, _ONE)[:1]  # K(1 + jη): the same at every frequency
     lnw_base = _ln_gap_weight(base, floor, s.head_f0, s.head_q, nodes)
+    mode_lo, mode_hi = unit_pts.min(axis=1), unit_pts.max(axis=1)
+    alpha = _weight_exponent(floor)
+    shared = (
+        _draw_prefix(unit_pts, unit_log, alpha),
+        _weight_cell_bounds(base, floor, s.head_f0, s.head_q, nodes, alpha),
+        alpha,
+    )
     out = np.zeros((p, r), dtype=bool)
     dstep = max(1, _SHARED_BLOCK_PAIRS // r)
     for d0 in range(0, p, dstep):
@@ -1201,7 +1229,7 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
         power = np.zeros(di.size)
         open_ = ~(alone[ri] & (fa >= lo) & (fb <= hi))  # decided by the whole grid
         cand = np.nonzero(~open_)[0]
-        for runs in _FIRST_MODE_STAGES:
+        for runs in _SHARED_FIRST_MODE_STAGES:
             for i_a, i_b in runs:
                 if cand.size == 0:
                     break
@@ -1212,11 +1240,13 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
             cand = cand[power[cand] <= limit]  # the others exceed target² on a part of their grid: fail
         open_[cand] = True
         j = np.nonzero(open_)[0]
-        if j.size:  # the grid about the modes summed, the tails beyond bounded (_tail_bounded_power)
-            low, high = _tail_bounded_power(pm[j], ri[j], unit_pts, unit_log, base, lnw_base, z_static, s)
+        clean = (mode_lo[ri[j]] * sc[j] >= lo) & (mode_hi[ri[j]] * sc[j] <= hi)  # no mode point clipped
+        jc = j[clean]
+        if jc.size:  # bounds from the draws' shared sums about the modes, the tails bounded beyond
+            low, high = _tail_bounded_power(pm[jc], ri[jc], unit_pts, unit_log, base, lnw_base, z_static, s, shared)
             passes = high <= target2 * (1.0 - _VERDICT_MARGIN)
-            out[di[j[passes]], ri[j[passes]]] = True
-            j = j[~passes & (low <= limit)]  # the tails' bounds straddle the target: the whole grid
+            out[di[jc[passes]], ri[jc[passes]]] = True
+            j = np.concatenate([j[~clean], jc[~passes & (low <= limit)]])  # the bounds straddle the target
         if j.size:
             total = _shared_grid_power(pm[j], ri[j], unit_pts, unit_log, base, lo, hi, z_static, s, nodes)
             ok = total <= target2 * (1.0 - _VERDICT_MARGIN)
@@ -1265,12 +1295,13 @@ def _shared_run(first, first_log, second, second_log, i_a, i_b, ri, sc, pm, base
     return np.take_along_axis(pts, order, axis=1), np.take_along_axis(vals, order, axis=1)
 
 
-#: Points of the coarse grid summed exactly beyond the lowest and the highest mode point in
-#: :func:`_tail_bounded_power` (2.1 in ln f each side); the tails beyond them are bounded.
-_TAIL_POINTS = 6
-#: Segments of the coarse grid per bounded group of a tail (0.35 in ln f), and the part of the
-#: exact sum below which a tail's remainder is left bounded as a whole.
-_TAIL_STEP = 2
+#: Points of the coarse grid taken beyond the lowest and the highest mode point in
+#: :func:`_tail_bounded_power` (0.23 in ln f each side); the tails beyond them are bounded. Segments
+#: of the coarse grid per bounded group of a tail (0.46 in ln f), and the part of the window's sum
+#: below which a tail's remainder is left bounded as a whole. (2–6 points and groups of 2–4
+#: measured within 10 % of each other on the benchmark's hysteretic search; these were fastest.)
+_TAIL_POINTS = 2
+_TAIL_STEP = 4
 _TAIL_TOLERANCE = 1e-5
 
 
@@ -1282,7 +1313,7 @@ def _ln_gap_weight(f, floor: FloorSpectrum, head_f0, head_q, nodes=None) -> np.n
     return np.interp(u, uf, lsf) + u + np.log(r2 * r2 / ((1.0 - r2) ** 2 + r2 / head_q**2))
 
 
-def _tail_bounded_power(pm, ri, unit_pts, unit_log, base, lnw_base, z_static, s: _Settings):
+def _tail_bounded_power(pm, ri, unit_pts, unit_log, base, lnw_base, z_static, s: _Settings, shared=None):
     """Bounds (low, high) [m²] (B,) on the gap rms² of pairs (plate mass pm, draw ri) on their
     whole grid (:func:`_shared_grid_power`), from the grid between the coarse grid's
     :data:`_TAIL_POINTS`-th point below the lowest mode point and the as many-th above the
@@ -1333,7 +1364,14 @@ def _tail_bounded_power(pm, ri, unit_pts, unit_log, base, lnw_base, z_static, s:
     t2_lo = np.empty(pm.size)
     t2_hi = np.empty(pm.size)
     rows = max(1, _GAP_BLOCK_POINTS // (width + unit_pts.shape[1]))  # work arrays within cache
-    for b0 in range(0, pm.size, rows):
+    if shared is not None:  # the window bounded from the draws' shared sums, not summed point by point
+        prefix, v_bounds, alpha = shared
+        low, high = _shared_bounds_power(pm, ri, prefix, base, lnw_base, v_bounds, alpha, z_static, s, j_lo, j_hi)
+        ends = top_log10_magnitude(
+            pm[:, None] * np.ones(n), tuple(t[ri] for t in z_static), np.stack([base[j_lo], base[j_hi]], axis=1)
+        )
+        t2_lo, t2_hi = np.exp(_TWO_LN10 * ends[:, 0]), np.exp(_TWO_LN10 * ends[:, 1])
+    for b0 in range(0, pm.size if shared is None else 0, rows):
         sl = slice(b0, b0 + rows)
         rr = ri[sl]
         cols = np.minimum(j_lo[sl, None] + np.arange(width)[None, :], j_hi[sl, None])  # repeats: zero-width
@@ -1354,7 +1392,7 @@ def _tail_bounded_power(pm, ri, unit_pts, unit_log, base, lnw_base, z_static, s:
     # each tail in groups of _TAIL_STEP segments, outward, a group bounded by |T|² at its inner end
     # (one kernel point a group), until what is left of the tail is bounded by _TAIL_TOLERANCE × low
     exact = low.copy()
-    high = low.copy()
+    high = low.copy() if shared is None else high
     for t2, j, sums, sums_min, out_step in (
         (t2_lo, j_lo.copy(), below, below_min, -_TAIL_STEP),
         (t2_hi, j_hi.copy(), above, above_min, _TAIL_STEP),
@@ -1377,6 +1415,126 @@ def _tail_bounded_power(pm, ri, unit_pts, unit_log, base, lnw_base, z_static, s:
             )
             low[live] += t2[live] * np.abs(sums_min[j[live]] - sums_min[nxt])  # |T|² at its outer end
             j[live] = nxt
+    return low, high
+
+
+def _weight_exponent(floor: FloorSpectrum) -> float:
+    """α of W ≈ f^α·V (:func:`_weight_cell_bounds`): 5 + the floor's mean log–log slope from 10 to
+    300 Hz (the band of the stacks' modes; any α gives valid bounds, this one keeps V flat: α = 2
+    for a criterion floor, S ∝ f^-3)."""
+    a, b = np.log(np.clip([10.0, 300.0], floor.freq_hz[0], floor.freq_hz[-1]))
+    if not b > a:
+        return 2.0
+    ls = np.interp([a, b], np.log(floor.freq_hz), np.log(floor.displacement_psd))
+    return float(5.0 + (ls[1] - ls[0]) / (b - a))
+
+
+def _weight_cell_bounds(base, floor: FloorSpectrum, head_f0, head_q, nodes, alpha):
+    """Bounds (ln V_min, ln V_max) (nb − 1,) of ln V = ln W − α ln f on each cell [b_j, b_{j+1}] of
+    the coarse grid, W = f·S_floor·|H|² the gap weight: ln V = [ln S + (5 − α) u − 4 ln f0] −
+    ln P(r²), P = (1 − r²)² + r²/Q², r = f/f0. The bracket is linear between the floor's nodes
+    (its extremes at the cell's ends or a node inside); −ln P rises with f up to r² = 1 − 1/(2Q²)
+    and falls beyond (its extremes at the ends or that point). The two extremes are added."""
+    uf, lsf = nodes
+    ub = np.log(base)
+    lin_b = np.interp(ub, uf, lsf) + (5.0 - alpha) * ub
+    lin_n = lsf + (5.0 - alpha) * uf
+    lo_c, hi_c = ub[:-1], ub[1:]
+    lin_max = np.maximum(lin_b[:-1], lin_b[1:])
+    lin_min = np.minimum(lin_b[:-1], lin_b[1:])
+    inside = (uf[None, :] > lo_c[:, None]) & (uf[None, :] < hi_c[:, None])  # floor nodes inside a cell
+    if np.any(inside):
+        lin_max = np.maximum(lin_max, np.where(inside, lin_n[None, :], -np.inf).max(axis=1))
+        lin_min = np.minimum(lin_min, np.where(inside, lin_n[None, :], np.inf).min(axis=1))
+
+    def neg_ln_p(f):
+        r2 = (f / head_f0) ** 2
+        return -np.log((1.0 - r2) ** 2 + r2 / head_q**2)
+
+    pb = neg_ln_p(base)
+    p_max = np.maximum(pb[:-1], pb[1:])
+    p_min = np.minimum(pb[:-1], pb[1:])
+    r2_star = 1.0 - 0.5 / head_q**2
+    if r2_star > 0:
+        f_star = head_f0 * np.sqrt(r2_star)
+        has = (base[:-1] < f_star) & (base[1:] > f_star)
+        p_max = np.where(has, np.maximum(p_max, neg_ln_p(np.array(f_star))), p_max)
+    shift = -4.0 * np.log(head_f0)
+    return lin_min + p_min + shift, lin_max + p_max + shift
+
+
+def _draw_prefix(unit_pts, unit_log, alpha):
+    """Per draw: the unit-mass mode points sorted (ln x (r, q)), ln G~ = α ln x + ln|T|² at them,
+    and the prefix sums P~ (r, q) of Δu·LM(G~_a, G~_b) over consecutive points (P~[0] = 0)."""
+    order = np.argsort(unit_pts, axis=1)
+    lx = np.log(np.take_along_axis(unit_pts, order, axis=1))
+    lg = alpha * lx + _TWO_LN10 * np.take_along_axis(unit_log, order, axis=1)
+    seg = _log_segments(lx[:, :-1], lx[:, 1:], lg[:, :-1], lg[:, 1:])
+    return lx, lg, np.concatenate([np.zeros((lx.shape[0], 1)), np.cumsum(seg, axis=1)], axis=1)
+
+
+def _log_segments(ua, ub, la, lb):
+    """Δu·LM(G_a, G_b) elementwise from u = ln f and ln G at both ends (the rule of _gap_power)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        d = np.abs(lb - la)
+        small = d < 1e-8
+        factor = np.where(small, 1.0 - 0.5 * d, -np.expm1(-d) / np.where(small, 1.0, d))
+        return (ub - ua) * np.exp(np.maximum(la, lb)) * factor
+
+
+def _shared_bounds_power(pm, ri, prefix, base, lnw_base, v_bounds, alpha, z_static, s: _Settings, j_lo, j_hi):
+    """Bounds (low, high) [m²] (B,) on the pairs' gap rms² over the coarse grid's points j_lo … j_hi
+    and the mode points between (all of them), from shared per-draw sums: with W = f^α·V,
+    G of plates m at a mode point q/√m is m^{−α/2}·G~(q)·V(q/√m), G~ = q^α |T|² the draw's; a run of
+    mode points inside one cell of the coarse grid sums to m^{−α/2}·(P~ difference)·[V_min, V_max]
+    (the logarithmic mean is increasing and homogeneous), the segments that end on a coarse point
+    are summed with that point's |T| (the kernel, per pair) and the mode point's bounds."""
+    lx, lg, pre = prefix
+    nq = lx.shape[1]
+    n = z_static[0].shape[1]
+    lvmin, lvmax = v_bounds
+    half = 0.5 * np.log(pm)
+    lnc = -alpha * half
+    width = int((j_hi - j_lo).max()) + 1
+    low = np.zeros(pm.size)
+    high = np.zeros(pm.size)
+    rows = max(1, _GAP_BLOCK_POINTS // (4 * width))
+    ub_all = np.log(base)
+    cols_all = np.minimum(j_lo[:, None] + np.arange(width)[None, :], j_hi[:, None])  # (B, w); repeats: zero width
+    # the mode points below each coarse point, counted in unit-mass ln x (ln b + ½ ln m), draw by draw
+    key = ub_all[cols_all] + half[:, None]
+    cnt_all = np.empty((pm.size, width), dtype=np.intp)
+    order = np.argsort(ri, kind="stable")
+    starts = np.flatnonzero(np.diff(np.concatenate([[-1], ri[order]])))
+    for g0, g1 in zip(starts, np.append(starts[1:], order.size)):
+        w = order[g0:g1]
+        cnt_all[w] = np.searchsorted(lx[ri[w[0]]], key[w])
+    for b0 in range(0, pm.size, rows):
+        sl = slice(b0, b0 + rows)
+        rr = ri[sl]
+        cols = cols_all[sl]
+        blog = top_log10_magnitude(pm[sl, None] * np.ones(n), tuple(t[rr] for t in z_static), base[cols])
+        ub = ub_all[cols]
+        lgb = lnw_base[cols] + _TWO_LN10 * blog  # ln G at the coarse points (exact)
+        cnt = cnt_all[sl]
+        a, b = cnt[:, :-1], cnt[:, 1:]  # mode points a … b−1 in the cell between columns c and c+1
+        has = b > a
+        cell = np.minimum(cols[:, :-1], lvmin.size - 1)
+        lva, lvb = lvmin[cell], lvmax[cell]
+        # interior runs: P~[b−1] − P~[a]
+        inner = pre[rr[:, None], np.maximum(b - 1, 0)] - pre[rr[:, None], np.minimum(a, nq - 1)]
+        inner = np.where(has, inner, 0.0) * np.exp(lnc[sl, None])
+        # the edge segments: coarse point c to mode point a, mode point b−1 to coarse point c+1
+        ia, ib = np.minimum(a, nq - 1), np.maximum(b - 1, 0)
+        uqa = lx[rr[:, None], ia] - half[sl, None]
+        uqb = lx[rr[:, None], ib] - half[sl, None]
+        lqa = lg[rr[:, None], ia] + lnc[sl, None]
+        lqb = lg[rr[:, None], ib] + lnc[sl, None]
+        u0, u1, l0, l1 = ub[:, :-1], ub[:, 1:], lgb[:, :-1], lgb[:, 1:]
+        for lv, out, inner_v in ((lva, low, inner * np.exp(lva)), (lvb, high, inner * np.exp(lvb))):
+            e = _log_segments(u0, uqa, l0, lqa + lv) + _log_segments(uqb, u1, lqb + lv, l1)
+            plain = _log_segments(u0, u1, l0, l1)  # a cell without mode points: one segment
+            out[sl] = np.where(has, e + inner_v, plain).sum(axis=1)
     return low, high
 
 

@@ -319,9 +319,11 @@ def test_gap_search_runs_are_runs_of_the_full_grid(rubber):
         first = rb._mode_points(modes_hz[:, :1], zeta[:, :1], lo, hi)
         second = rb._mode_points(modes_hz[:, 1:2], zeta[:, 1:2], lo, hi) if n > 1 else first[:, :0]
         ok = np.ones(60, dtype=bool) if n < 3 else modes_hz[:, 2] * np.exp(-rb.MODE_REACH) > first[:, -1]
-        ia, ib = rb._CENTRE_RUN
         total = np.zeros(60)
-        for i0, i1 in ((ia, ib), (0, ia), (ib, rb.MODE_POINTS - 1)):
+        runs = [run for stage in rb._FIRST_MODE_STAGES for run in stage]
+        assert sorted(runs)[0][0] == 0 and sorted(runs)[-1][1] == rb.MODE_POINTS - 1
+        assert all(a[1] == b[0] for a, b in zip(sorted(runs), sorted(runs)[1:]))  # end to end
+        for i0, i1 in runs:
             pts = rb._run_points(first, i0, i1, second, base)
             for r in np.nonzero(ok)[0]:
                 fa, fb = first[r, i0], first[r, i1]
@@ -478,11 +480,12 @@ def test_hysteretic_response_is_monotone_outside_the_modes():
 
 
 def test_tail_bounds_enclose_the_whole_grid_sum():
-    """The search's rest stage bounds a pair's gap rms² by its grid about the modes summed exactly
-    and the two tails bounded (robustness._tail_bounded_power): low ≤ the whole grid's sum ≤ high,
-    on random draws, plate masses and stage counts, with the floor's whole range and a floor that
-    clips the modes; and the bounds are tight enough to decide (high/low − 1 below 2 % for the
-    VC-C floor) — and not exact (high > low where tails remain)."""
+    """The search's rest stage bounds a pair's gap rms² by its grid about the modes, summed exactly
+    or bounded from the draw's shared sums, and the two tails bounded (robustness.
+    _tail_bounded_power): low ≤ the whole grid's sum (each pair's own grid and kernel) ≤ high, on
+    random draws, plate masses and stage counts, with the floor's whole range and a floor that clips
+    the modes; tight enough to decide (high/low − 1 below 2 % for VC-C from two stages on), and
+    not exact (high > low where tails remain)."""
     from vis_core import robustness as rb
 
     vcc = vc.criterion_spectrum("VC-C")
@@ -503,6 +506,11 @@ def test_tail_bounds_enclose_the_whole_grid_sum():
             pm = np.geomspace(0.004, 3.0, 60)[np.random.default_rng(n).permutation(60)]
             ri = np.arange(60)
             low, high = rb._tail_bounded_power(pm, ri, pts, log_u, base, lnw, z_static, s)
+            alpha = rb._weight_exponent(floor)
+            shared = (rb._draw_prefix(pts, log_u, alpha),
+                      rb._weight_cell_bounds(base, floor, 8000.0, 10.0, s.floor_nodes, alpha), alpha)
+            clean = (pts.min(axis=1) / np.sqrt(pm) >= lo) & (pts.max(axis=1) / np.sqrt(pm) <= hi)
+            low_s, high_s = rb._tail_bounded_power(pm[clean], ri[clean], pts, log_u, base, lnw, z_static, s, shared)
             whole = rb._shared_grid_power(pm, ri, pts, log_u, base, lo, hi, z_static, s, s.floor_nodes)
             # the reference: each pair's own grid and kernel call (robustness._chunk_metrics' sum)
             m = np.repeat(pm[:, None], n, axis=1)
@@ -511,9 +519,13 @@ def test_tail_bounds_enclose_the_whole_grid_sum():
             ref = rb._gap_power(g, rb._log10_response(m, k, c, eta, g), floor, 8000.0, 10.0)
             np.testing.assert_allclose(whole, ref, rtol=1e-11)  # shared values: the same sum to rounding
             assert np.all(low <= ref * (1 + 1e-11)) and np.all(ref <= high * (1 + 1e-11))
-            if floor is vcc:  # one stage: its tails carry ≈ 3 % of the sum and fall slowest (11 % measured)
-                assert np.all(high / low - 1 < (0.15 if n == 1 else 0.01))  # 0.2 % measured for n ≥ 2
-            assert np.any(high > low * (1 + 1e-6))
+            # the shared sums' bounds (mode points' runs with the weight bounded on each coarse cell)
+            assert clean.sum() > 30
+            assert np.all(low_s <= ref[clean] * (1 + 1e-11)) and np.all(ref[clean] <= high_s * (1 + 1e-11))
+            if floor is vcc:  # one stage: its tails carry ≈ 5 % of the sum and fall slowest (30 % measured)
+                assert np.all(high / low - 1 < (0.5 if n == 1 else 0.02))  # ≤ 1 % measured for n ≥ 2
+                assert np.all(high_s / low_s - 1 < (0.5 if n == 1 else 0.02))
+            assert np.any(high > low * (1 + 1e-6)) and np.any(high_s > low_s * (1 + 1e-6))
 
 
 def test_hysteretic_search_verdicts_are_the_full_grids():
@@ -582,3 +594,30 @@ def test_gap_power_blocks_give_the_same_numbers():
     assert grid.size > 2 * rb._GAP_BLOCK_POINTS  # several blocks
     one = np.array([rb._gap_power(grid[i : i + 1], log_t[i : i + 1], floor, 8000.0, 10.0)[0] for i in range(1500)])
     np.testing.assert_array_equal(whole, one)
+
+
+@pytest.mark.parametrize("floor", [vc.criterion_spectrum("VC-C"), "measured-like"], ids=["VC-C", "measured-like"])
+def test_weight_cell_bounds_hold_between_the_coarse_points(floor):
+    """ln V = ln(f·S_floor·|H|²) − α ln f lies within its bounds on each cell of the coarse grid
+    (robustness._weight_cell_bounds), checked on 200 000 points, with the head's resonance inside
+    one cell; for a criterion floor (α = 2) the bounds are 1e-4 wide at 100 Hz, for a floor with
+    kinks they follow its slope changes."""
+    from vis_core import robustness as rb
+
+    if floor == "measured-like":
+        rng = np.random.default_rng(3)
+        f = np.geomspace(0.5, 2e4, 900)
+        floor = vc.FloorSpectrum(f, 1e-14 * f**-3.0 * np.exp(np.cumsum(rng.normal(0, 0.03, f.size))), "kinked")
+    for f0, q in ((8000.0, 10.0), (300.0, 30.0), (2000.0, 0.6)):
+        base = rb._base_points(floor.freq_hz[0], floor.freq_hz[-1], 1)[0]
+        nodes = rb._floor_log_nodes(floor)
+        alpha = rb._weight_exponent(floor)
+        vmin, vmax = rb._weight_cell_bounds(base, floor, f0, q, nodes, alpha)
+        ff = np.geomspace(base[0], base[-1], 200_000)
+        lv = rb._ln_gap_weight(ff, floor, f0, q, nodes) - alpha * np.log(ff)
+        cell = np.clip(np.searchsorted(base, ff, side="right") - 1, 0, base.size - 2)
+        assert np.all(lv >= vmin[cell] - 1e-12) and np.all(lv <= vmax[cell] + 1e-12)  # rounding of logs
+        assert np.all(vmax >= vmin)
+        if floor.label.startswith("VC") and f0 == 8000.0:
+            assert alpha == pytest.approx(2.0, abs=1e-9)
+            assert (vmax - vmin)[np.searchsorted(base, 100.0)] < 2e-4  # 9e-5 measured: −ln P's rise
