@@ -45,16 +45,20 @@ What each metric needs (evaluated for all draws at once)
   contiguous runs, from the centre of its first mode outward, then the higher modes one
   mode's worth of points at a time, then the points below: every segment integral is ≥ 0, so
   a pair whose sum so far exceeds target² fails exactly, and is dropped there (in the
-  benchmark's searches: every pair of the viscous one after about 15 points, 40 % of the
-  hysteretic one's). A pair whose whole sum ends within 1e-9 of target² is summed again
+  benchmark's searches: every pair of the viscous one at its first mode's three peak points,
+  four fifths of the hysteretic one's within the first mode's span). A pair whose whole sum ends within 1e-9 of target² is summed again
   whole, as the Monte Carlo sums it, so the verdicts are the full integral's. Designs of equal
   plates share one unit-mass eigen-solve per draw (bit for bit what :func:`_modes` gives each).
 * Hysteretic rubber (no viscous term) on equal plates (:func:`_hysteretic_gap_verdicts`): |T|
   of plates m at f is |T| of unit plates at f·√m, so one kernel call per draw gives |T| at every
   design's mode points; and |T| = ∏|μ_k|/|μ_k − mω²| (μ_k the eigenvalues of K + j·ηK) does not
   decrease below f_1 nor increase above f_n, so the tails of the grid beyond the modes are
-  bounded (:func:`_tail_bounded_power`) and a pair whose upper bound lies below target² passes
-  without its whole grid.
+  bounded (:func:`_tail_bounded_power`). About the modes, with the floor × head weight written
+  W = f^α·V, a pair's run of mode points inside one cell of the coarse grid sums to m^{−α/2}
+  times its draw's shared sum of G~ = f^α|T|² (the logarithmic mean is homogeneous and
+  increasing) times V's bounds on that cell, computed once (:func:`_weight_cell_bounds`): the
+  pair's gap rms² is bracketed with a kernel call only at the coarse points. A pair above target²
+  from below fails, below it from above passes; only those straddling it take the whole grid.
 
 The probability of passing is p̂ = k/N with standard error √(p̂(1 − p̂)/N) and Wilson's 95 %
 score interval (E. B. Wilson, J. Am. Stat. Assoc. 22, 209, 1927), which stays inside 0–1
@@ -1181,9 +1185,12 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
     same numbers as the pair's own kernel call, to rounding: M·ω² agrees to a few ulp). Only the
     coarse grid's points, fixed in f, take a kernel call per pair. Then, as :func:`_gap_verdicts`:
     the first mode's span (its points, the second mode's and the coarse grid's inside it) is
-    summed first, and a pair whose sum exceeds target² fails; the others are summed on their
-    whole grid; a pair whose sum ends within :data:`_VERDICT_MARGIN` of target² is summed again
-    by :func:`_chunk_metrics`' own code, so the verdicts are the full integral's.
+    summed first, and a pair whose sum exceeds target² fails. The others are bounded
+    (:func:`_tail_bounded_power` with :func:`_shared_bounds_power`: the runs of mode points from
+    the draw's shared sums, the tails beyond the modes by |T|'s monotony there): above target²
+    from below fails, below it from above passes. Only pairs whose bounds straddle the target are
+    summed on their whole grid, and one whose sum ends within :data:`_VERDICT_MARGIN` of target² is
+    summed again by :func:`_chunk_metrics`' own code, so the verdicts are the full integral's.
     """
     req = s.requirement
     assert s.floor is not None and isinstance(req, GapNoiseRequirement)
