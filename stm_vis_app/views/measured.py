@@ -266,7 +266,10 @@ class MeasuredView(View):
                       sizing_mode="stretch_width"),
             sizing_mode="stretch_width")
         right = pn.Column(self.fit_table, plots, sizing_mode="stretch_width")
-        return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["tab-measured"])
+        from stm_vis_app.layout import responsive_row  # (layout imports the views)
+
+        # stacked up to 1200 px: beside the inputs, a 1024 px screen left the fit table 360 px and cut its values
+        return responsive_row(left, right, css_classes=["tab-measured"])
 
     def close(self) -> None:
         close_all(self.bindings)

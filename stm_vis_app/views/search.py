@@ -683,7 +683,10 @@ class SearchView(View):
             width=320,
         )
         right = pn.Column(self.summary, self.load_best, self.plot_pane, sizing_mode="stretch_width")
-        return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["tab-search"])
+        from stm_vis_app.layout import responsive_row  # (layout imports the views)
+
+        # stacked up to 1200 px: beside the inputs, a 1024 px screen left the rubbers' table 370 px and cut its margins
+        return responsive_row(left, right, css_classes=["tab-search"])
 
     def stop_work(self) -> None:
         """The page lost its connection (Page.connection_lost): cancel a running search now, so
