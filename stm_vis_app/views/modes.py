@@ -30,8 +30,8 @@ SHAPE_COLORS = ["#1f3b73", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"
 #: so three fit a phone's ~350 px card). Beside the plot it left the curves ~170 px of a phone's
 #: card; inside, it would cover the shapes, which span the whole x range.
 LEGEND_COLUMNS = 3
-#: The figure's height [px]: a 300 px plot frame region plus the legend's two rows under it.
-FIG_HEIGHT = 350
+#: The figure's height [px]: ~270 px of data frame and axes, and the legend's two rows under it.
+FIG_HEIGHT = 360
 
 CSS = """
 .mt { font-family: system-ui, sans-serif; font-size: 12px; border-collapse: collapse; width: 100%; }
@@ -117,7 +117,7 @@ class ModesView(View):
         self.legend_items = items
         fig.add_layout(Legend(items=items, name="modes-legend", location="center", orientation="horizontal",
                               ncols=LEGEND_COLUMNS, click_policy="hide", label_text_font_size="9pt", border_line_alpha=0,
-                              spacing=2, padding=2, margin=2), "below")
+                              spacing=8, padding=2, margin=2), "below")  # 8 px between entries
         fig.add_tools(HoverTool(renderers=self.lines, tooltips=[("mode", "$name"), ("stage", "@stage"),
                                                                 ("displacement", "@x{0.000}")]))
         fig.x_range.start, fig.x_range.end = -1.15, 1.15

@@ -145,6 +145,7 @@ def test_design_tab_views_show_no_clipped_words_and_stay_on_screen(screens, scre
     for sel in (".table-modes", ".card-sag", ".table-peaks", ".table-peaks-current"):
         page.locator(sel).first.scroll_into_view_if_needed()
         assert clipped(page, sel) == [], (screen, sel)
+    assert clipped(page, ".main-tabs") == [], screen  # the cards' titles too, once every view is built
     widths = page.evaluate(BEYOND_JS, [])
     assert widths["scroll"] <= widths["client"] and widths["beyond"] == [], (screen, widths)
 
