@@ -334,7 +334,7 @@ def search_chain_element(
         isolation_db=float(level),
         resonance_hz=peak,
         best_index=best,
-        requirement=f"{text}, for the whole chain with item {pos} searched",
+        requirement=f"{text}, for the whole chain with item {pos + 1} searched",
         position=pos,
         base_chain=chain,
     )

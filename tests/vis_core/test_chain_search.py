@@ -73,6 +73,9 @@ def test_search_any_element_and_the_loop_on_gap():
         assert att.margin_db[i] == pytest.approx(-120.0 - worst, abs=1e-6)
     rec = att.to_records()
     assert len(rec) == 3 and set(rec[0]) >= {"candidate", "margin_db", "passes", "best"}
+    # the requirement names the searched item as a person counts it: the floor's item is 1
+    assert off.requirement.endswith("with item 1 searched")
+    assert att.position == 2 and att.requirement.endswith("with item 3 searched")
 
 
 def test_stack_candidates_follow_the_limits():
