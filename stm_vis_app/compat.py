@@ -18,6 +18,15 @@ What is *not* here, because the app avoids it:
 
 Stylesheets from the server, never the CDN (:func:`serve_stylesheets_locally`): a lab server
 often has no internet (holoviz/panel#7073, #5167).
+
+Button clicks in a locked tick (:func:`on_click`): Panel may run a click through a coroutine
+(``Reactive._event_coroutine``, when a widget change of the session is still pending), and
+``pn.state.execute`` runs a coroutine with param's async executor, outside Bokeh's document lock
+(holoviz/panel#5999, holoviz/panel#4324). A plain Bokeh model changed there (the status element, a
+plot's data source) raises "_pending_writes should be non-None when we have a document lock" in
+the page's callback, and the change never reaches the browser: a search said "Searching…"
+forever. Running the handler in a next-tick callback is right on every Panel (Bokeh always runs
+those with the document locked), so this one is not limited to :data:`CHECKED_PANEL`.
 """
 
 from __future__ import annotations
@@ -27,6 +36,8 @@ import logging
 import panel as pn
 from packaging.version import Version
 from panel.reactive import Syncable
+
+from stm_vis_app.safety import safe
 
 log = logging.getLogger("stm_vis.app")
 
@@ -90,3 +101,10 @@ def commit_at_once(*widgets) -> None:
     for widget in widgets:
         if isinstance(widget, Syncable):
             widget._debounce = 0
+
+
+def on_click(session, button, part, fn, what: str) -> None:
+    """``button`` runs ``fn()`` in a locked next tick of ``session``'s document (at once without a
+    server; module docstring); an error is reported on ``part`` as ``what``."""
+    handler = safe(part, lambda: fn(), what)
+    button.on_click(lambda _event: session.scheduler.call_soon(handler))

@@ -24,9 +24,9 @@ from stm_vis_app import a11y, scheduler
 from stm_vis_app import help as helptext
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, refused_field
 from stm_vis_app.coerce import READABLE_DIGITS, entry_text, round_sig
+from stm_vis_app.compat import on_click
 from stm_vis_app.design import N_MAX, TABLE_COLUMNS
 from stm_vis_app.safety import safe
-from stm_vis_app.views.clicks import on_click
 from stm_vis_app.views.registry import View, register_view
 
 _LOG_FORMAT_JS = """

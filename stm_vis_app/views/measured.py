@@ -22,10 +22,10 @@ from bokeh.plotting import figure
 import vis_core as vc
 from stm_vis_app import a11y, coerce
 from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
+from stm_vis_app.compat import on_click
 from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
 from stm_vis_app.safety import safe
 from stm_vis_app.views.budget import CSS, label
-from stm_vis_app.views.clicks import on_click
 from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view

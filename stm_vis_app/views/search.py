@@ -52,12 +52,12 @@ import vis_core as vc
 from stm_vis_app import search_worker
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.coerce import InputError, entry_text
+from stm_vis_app.compat import on_click
 from stm_vis_app.floor_inputs import CRITERIA
 from stm_vis_app.rubber_inputs import measured_of
 from stm_vis_app.scheduler import MAX_SEARCHES
 from stm_vis_app.search_inputs import MATERIAL_CHOICES, RUBBER_CHOICES, SearchInputs, material_keys
 from stm_vis_app.views.budget import CSS, fmt_hz
-from stm_vis_app.views.clicks import on_click
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 

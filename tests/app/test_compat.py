@@ -1,6 +1,8 @@
 """Canaries: each fails when Panel changes what stm_vis_app/compat.py (or a documented Panel
 extension point the app uses) relies on. Recheck compat.py when one fails."""
 
+import inspect
+
 import pytest
 from packaging.version import Version
 
@@ -112,3 +114,12 @@ def test_serve_stylesheets_locally_leaves_no_off_host_stylesheet():
     urls = _stylesheet_urls(doc)
     assert any("css/loading.css" in u for u in urls)  # the spinner's stylesheet is there ...
     assert urls and all(u.startswith(compat.local_dist_url()) for u in urls), urls  # ... from this server
+
+
+def test_canary_panel_runs_coroutines_unlocked():
+    """compat.on_click runs button handlers in a locked next tick because Panel's
+    ``State.execute`` hands a coroutine (a click behind a pending widget change) to param's async
+    executor, outside Bokeh's document lock (holoviz/panel#5999). When this fails, Panel changed
+    that path: check whether the workaround is still needed."""
+    assert "async_executor" in inspect.getsource(type(pn.state).execute)
+    assert "_event_coroutine" in inspect.getsource(pn.reactive.Reactive._server_event)

@@ -14,7 +14,6 @@ import re
 import threading
 
 import numpy as np
-import panel as pn
 import pytest
 
 import vis_core as vc
@@ -571,13 +570,6 @@ def test_a_search_in_a_child_process_is_terminated_when_its_session_ends(monkeyp
     assert wait_for(lambda: not any(c.is_alive() for c in multiprocessing.active_children()), doc, seconds=20)
 
 
-def test_canary_panel_runs_coroutines_unlocked():
-    """stm_vis_app/views/clicks.py runs button handlers in a locked next tick because Panel's
-    ``State.execute`` hands a coroutine (a click behind a pending widget change) to param's async
-    executor, outside Bokeh's document lock (holoviz/panel#5999). When this fails, Panel changed
-    that path: check whether the workaround is still needed."""
-    assert "async_executor" in inspect.getsource(type(pn.state).execute)
-    assert "_event_coroutine" in inspect.getsource(pn.reactive.Reactive._server_event)
 
 
 def test_button_handlers_run_in_a_tick_of_the_document(page, monkeypatch):
