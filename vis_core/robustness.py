@@ -519,12 +519,7 @@ def _gap_power(grid, log_t, floor: FloorSpectrum, head_f0, head_q, nodes=None):
                 r2 = (g / head_f0) ** 2
                 ln_g += np.log(r2 * r2 / ((1.0 - r2) ** 2 + r2 / head_q**2))
                 ln_g += _TWO_LN10 * log_t[r0 : r0 + rows]
-                du = np.diff(u, axis=1)
-                d = np.abs(np.diff(ln_g, axis=1))
-                top = np.maximum(ln_g[:, :-1], ln_g[:, 1:])
-                small = d < 1e-8
-                factor = np.where(small, 1.0 - 0.5 * d, -np.expm1(-d) / np.where(small, 1.0, d))
-                power[r0 : r0 + rows] = (du * np.exp(top) * factor).sum(axis=1)
+                power[r0 : r0 + rows] = _log_segments(u[:, :-1], u[:, 1:], ln_g[:, :-1], ln_g[:, 1:]).sum(axis=1)
         bad = ~np.isfinite(power)
         if not np.any(bad):
             return power
@@ -1547,19 +1542,14 @@ def _shared_bounds_power(pm, ri, prefix, base, lnw_base, v_bounds, alpha, z_stat
 
 def _log_segment_sum(u, ln_g) -> np.ndarray:
     """Σ Δu·LM(G_a, G_b) (B,) over the rows' sorted points u = ln f with ln G: the rule of
-    :func:`_gap_power` (its fast path's last lines), in blocks that stay in cache."""
+    :func:`_gap_power` (:func:`_log_segments`, as its fast path sums it), in blocks that stay in cache."""
     b, m = u.shape
     out = np.empty(b)
     rows = max(1, _GAP_BLOCK_POINTS // max(m, 1))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
         for r0 in range(0, b, rows):
             uu, lg = u[r0 : r0 + rows], ln_g[r0 : r0 + rows]
-            du = np.diff(uu, axis=1)
-            d = np.abs(np.diff(lg, axis=1))
-            top = np.maximum(lg[:, :-1], lg[:, 1:])
-            small = d < 1e-8
-            factor = np.where(small, 1.0 - 0.5 * d, -np.expm1(-d) / np.where(small, 1.0, d))
-            out[r0 : r0 + rows] = (du * np.exp(top) * factor).sum(axis=1)
+            out[r0 : r0 + rows] = _log_segments(uu[:, :-1], uu[:, 1:], lg[:, :-1], lg[:, 1:]).sum(axis=1)
     return out
 
 
