@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import html
+import json
 import sys
 from pathlib import Path
 
@@ -37,6 +38,7 @@ from bokeh.resources import Resources
 
 import vis_core as vc
 from stm_vis_app import persistence, results, wording
+from stm_vis_app.instrument_inputs import item_title
 from stm_vis_app.session_state import Reads, SessionState
 from stm_vis_app.views import registry
 from stm_vis_app.views.bode import BodeView, _style, bode_inputs, curves_of
@@ -58,7 +60,7 @@ MAX_VALUE_CHARS = 400
 #: Parts whose fields are listed under these headings, in this order (others follow by key).
 PART_TITLES = {"design": "Stack design", "view": "Plots and target", "pins": "Pinned designs",
                "floor": "Floor to tip: noise budget", "search": "Design search", "rubber": "Rubber from measurements",
-               "instrument": "Instrument"}
+               "instrument": "Instrument", "sag": "Static sag", "measured": "Measured transmissibility"}
 PLOT_COLORS = {"floor": "#8c6d31", "top": "#1f3b73", "gap": "#c2185b", "target": "#c62828"}
 
 PAGE_CSS = """
@@ -72,7 +74,7 @@ h3 { font-size: 14px; margin: 12px 0 4px 0; }
 .plot { margin: 6px 0; }
 table.inputs { border-collapse: collapse; font-size: 12px; width: 100%; }
 table.inputs th, table.inputs td { text-align: left; padding: 2px 8px; border-bottom: 1px solid #eaeef2; vertical-align: top; }
-table.inputs th { color: #57606a; font-weight: 600; white-space: nowrap; } table.inputs td { overflow-wrap: anywhere; }
+table.inputs th { color: #57606a; font-weight: 600; width: 16em; } table.inputs td { overflow-wrap: anywhere; }
 .verdict { display: flex; gap: 12px; flex-wrap: wrap; align-items: stretch; }
 .verdict .big { border-radius: 8px; padding: 6px 16px; font-size: 20px; font-weight: 700; color: #fff; display: flex;
                 align-items: center; }
@@ -259,14 +261,32 @@ def budget_html(r) -> str:
 
 
 def _value_text(value) -> str:
-    if value is None:
+    if value is None or value == "" or value == [] or value == ():
         return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
     if isinstance(value, float):
         return f"{value:.10g}"
     if isinstance(value, (list, tuple)):
         return ", ".join(_value_text(v) for v in value) if all(not isinstance(v, dict) for v in value) else \
             f"{len(value)} item(s)"
     return str(value)
+
+
+def _chain_items_text(part) -> str:
+    """The chain the instrument tab uses, item by item as its list shows them ('' is the paper's stack)."""
+    items = json.loads(part.chain_text()).get("items", [])
+    return "; ".join(item_title(i, item) for i, item in enumerate(items))
+
+
+#: Inputs whose stored value is a code a reader cannot read (an index, −1 for "none", a JSON text):
+#: (part, field) -> the words the report writes instead.
+_FIELD_WORDS = {
+    ("instrument", "chain_json"): lambda part: _chain_items_text(part),
+    ("instrument", "scan_position"): lambda part: "none (no search run)" if part.scan_position < 0
+    else f"item {part.scan_position + 1}",
+    ("measured", "stage"): lambda part: "the top stage" if part.stage < 0 else f"stage {part.stage}",
+}
 
 
 def inputs_html(state) -> str:
@@ -284,6 +304,8 @@ def inputs_html(state) -> str:
             value = getattr(part, name)
             if key == "pins":
                 text = "; ".join(f"{p['label']}: {design_sentence(vc.Stack.from_dict(p['stack']))}" for p in value) or "none"
+            elif (key, name) in _FIELD_WORDS:
+                text = _FIELD_WORDS[key, name](part)
             else:
                 text = _value_text(value)
             unit = f" {field.unit}" if field.unit and text not in ("—", "") else ""

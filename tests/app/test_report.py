@@ -16,6 +16,7 @@ import vis_core as vc
 from stm_vis_app import persistence, report, wording
 from stm_vis_app.cli import main as cli_main
 from stm_vis_app.floor_inputs import floor_of
+from stm_vis_app.instrument_inputs import preset_changes
 from stm_vis_app.page import Page
 from stm_vis_app.session_state import SessionState
 
@@ -182,3 +183,34 @@ def test_the_command_line_writes_the_report(page, tmp_path, capsys):
     assert not (tmp_path / "no.html").exists()
     assert cli_main(["report", str(tmp_path / "missing.json")]) == 2
     assert "cannot read the design file" in capsys.readouterr().err
+
+
+def _input_rows(text: str) -> dict[str, str]:
+    """The 'Every input' tables as {label: value} (labels are unique within the rows checked)."""
+    section = text.split('id="inputs"', 1)[1]
+    rows = re.findall(r'<tr><th scope="row">(.*?)</th><td>(.*?)</td></tr>', section, flags=re.S)
+    return {html.unescape(k): html.unescape(v) for k, v in rows}
+
+
+def test_every_input_reads_as_words_not_as_code(page):
+    """Booleans, "none" indices, empty texts and the chain's JSON are written for a reader: the report
+    said 'z feedback True', 'searched item -1', 'stage measured -1' and left the chain empty."""
+    state = page.state
+    rows = _input_rows(report.report_html(state, now=NOW))
+    assert rows["z feedback"] == "yes"
+    assert rows["line through (0, 0)"] == "no"
+    assert rows["searched item"] == "none (no search run)"
+    assert rows["stage measured"] == "the top stage"
+    assert rows["searched parameter"] == "—"
+    # the default chain ('' in the state) is the paper's Fig. 6 stack, listed as the chain list lists it
+    assert rows["isolation chain"].startswith("1. viton 1 (spring_damper); 2. plate 1 (rigid_mass)")
+    shown = " ".join(rows.values())
+    assert not re.search(r"\b(True|False)\b", shown), shown
+    assert state.parts["sag"] and "<h3>Static sag</h3>" in report.report_html(state, now=NOW)
+    # an edited chain is the one written, and a chosen stage is named
+    assert state.instrument.submit(**preset_changes("oliva1998")[0])  # as choosing it on the page does
+    assert state.measured.submit(stage=2)
+    rows = _input_rows(report.report_html(state, now=NOW))
+    assert rows["stage measured"] == "stage 2"
+    first = vc.chain_preset("oliva1998").chain.items[0].label
+    assert rows["isolation chain"].startswith(f"1. {first} ("), rows["isolation chain"]
