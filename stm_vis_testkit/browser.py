@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 import re
 import urllib.parse
 from dataclasses import dataclass
@@ -471,6 +472,60 @@ def compare_images(actual_png: bytes | Path, reference_png: bytes | Path, *, thr
     diff = Image.new("RGBA", actual.size)
     n = pixelmatch(actual, reference, diff, threshold=threshold, includeAA=False)
     return ImageDiff(n, actual.size[0] * actual.size[1], True, diff)
+
+
+#: Browser reference -> the README picture that shows it. The picture is the same bytes as the
+#: reference (a picture a test made and a person looked at), so updating a reference updates it.
+README_PICTURES = {
+    "screen-desktop-1400x900.png": "docs/screenshot-dashboard.png",
+    "screen-phone-390x844.png": "docs/screenshot-phone.png",
+    "worked-example-vc-c.png": "docs/screenshot-worked-example.png",
+}
+
+
+def updating_snapshots() -> bool:
+    """STM_VIS_UPDATE_SNAPSHOTS=1: screenshot tests write their references instead of comparing."""
+    return os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
+
+
+def match_reference(actual: bytes, reference: str, *, artifact: str, threshold: float, max_fraction: float) -> None:
+    """Fail unless the screenshot ``actual`` matches ``REFERENCE_DIR/reference`` (pixelmatch colour
+    ``threshold``; at most ``max_fraction`` of the pixels may differ, the caller says why).
+
+    On a failure the screenshot and the diff are kept as test-artifacts/<artifact>.actual.png and
+    .diff.png. With STM_VIS_UPDATE_SNAPSHOTS=1 (refused in CI) the reference, and the README
+    picture that shows it, are written instead: look at them before committing."""
+    import pytest
+
+    path = REFERENCE_DIR / reference
+    if updating_snapshots():
+        if in_ci():
+            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI: references are written locally, "
+                        "looked at, and committed", pytrace=False)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(actual)
+        if reference in README_PICTURES:
+            (REPO_ROOT / README_PICTURES[reference]).write_bytes(actual)
+        return
+    assert path.is_file(), (f"no reference image {path}; create it with STM_VIS_UPDATE_SNAPSHOTS=1 (not in CI), "
+                            "look at it, commit it")
+    diff = compare_images(actual, path, threshold=threshold)
+    if diff.size_matches and diff.fraction <= max_fraction:
+        return
+    ARTIFACTS_DIR.mkdir(exist_ok=True)
+    kept = ARTIFACTS_DIR / f"{artifact}.actual.png"
+    kept.write_bytes(actual)
+    msg = f"{reference}: kept {kept}"
+    if diff.diff_image is not None:
+        diff.diff_image.save(ARTIFACTS_DIR / f"{artifact}.diff.png")
+        msg += f" and {artifact}.diff.png"
+    if not diff.size_matches:
+        from PIL import Image
+
+        pytest.fail(f"{msg}; image size {Image.open(kept).size} differs from the reference's "
+                    f"{Image.open(path).size}", pytrace=False)
+    pytest.fail(f"{msg}; {diff.differing_pixels} pixels ({diff.fraction:.3%}) differ, tolerance "
+                f"{max_fraction:.3%} at pixelmatch threshold {threshold}", pytrace=False)
 
 
 def nonblank_fraction(png: bytes, background=(255, 255, 255)) -> float:

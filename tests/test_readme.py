@@ -48,6 +48,8 @@ import urllib.request
 
 import pytest
 
+from stm_vis_testkit.browser import README_PICTURES as REFERENCE_PICTURES
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 VENV_BIN = pathlib.Path(sys.executable).parent
@@ -345,12 +347,9 @@ def test_quick_start_on_a_fresh_copy(tmp_path):
 
 
 #: README picture -> the browser test's reference it shows (the same bytes: the reference is the
-#: picture a test made and a person looked at, so a README picture can only be as old as it)
-README_PICTURES = {
-    "docs/screenshot-dashboard.png": "tests/browser/reference/screen-desktop-1400x900.png",
-    "docs/screenshot-phone.png": "tests/browser/reference/screen-phone-390x844.png",
-    "docs/screenshot-worked-example.png": "tests/browser/reference/worked-example-vc-c.png",
-}
+#: picture a test made and a person looked at, so a README picture can only be as old as it;
+#: updating a reference writes its picture too: stm_vis_testkit.browser.match_reference)
+README_PICTURES = {doc: f"tests/browser/reference/{ref}" for ref, doc in REFERENCE_PICTURES.items()}
 
 
 def test_every_readme_picture_is_its_current_reference():

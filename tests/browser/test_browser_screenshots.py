@@ -11,8 +11,6 @@ image (differing pixels in red) are kept in test-artifacts/.
 
 from __future__ import annotations
 
-import os
-
 import pytest
 
 from stm_vis_testkit import browser as bh
@@ -34,8 +32,6 @@ CASES = ("fig2", "fig4b", "fig6")
 # number (~150 px) may pass -- the numbers are asserted exactly by the other tests.
 PIXEL_THRESHOLD = 0.1
 MAX_DIFF_FRACTION = 0.001
-
-UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
 
 #: The page as a person sees it on each size of screen (the paper's Fig. 6 case): a desktop, a
 #: 1024 px laptop and a phone in portrait with mobile emulation (meta viewport honoured).
@@ -72,34 +68,5 @@ def test_screenshot_at_every_screen_size_matches_reference(browser, dashboard_se
 
 
 def compare_with_reference(actual: bytes, case_id: str) -> None:
-    reference = bh.REFERENCE_DIR / f"{case_id}.png"
-
-    if UPDATE:
-        if bh.in_ci():
-            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI: references are written locally, "
-                        "looked at, and committed", pytrace=False)
-        reference.parent.mkdir(parents=True, exist_ok=True)
-        reference.write_bytes(actual)
-        return
-
-    assert reference.is_file(), (
-        f"no reference image {reference}; create it with "
-        "STM_VIS_UPDATE_SNAPSHOTS=1 .venv/bin/pytest tests/browser -k screenshot, look at it, commit it"
-    )
-    diff = bh.compare_images(actual, reference, threshold=PIXEL_THRESHOLD)
-    if not diff.size_matches or diff.fraction > MAX_DIFF_FRACTION:
-        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
-        actual_path = bh.ARTIFACTS_DIR / f"screenshot-{case_id}.actual.png"
-        actual_path.write_bytes(actual)
-        msg = f"{case_id}: kept {actual_path}"
-        if diff.diff_image is not None:
-            diff_path = bh.ARTIFACTS_DIR / f"screenshot-{case_id}.diff.png"
-            diff.diff_image.save(diff_path)
-            msg += f" and {diff_path}"
-        if not diff.size_matches:
-            from PIL import Image
-            pytest.fail(f"{msg}; image size {Image.open(actual_path).size} differs from the reference "
-                        f"{Image.open(reference).size}", pytrace=False)
-        pytest.fail(f"{msg}; {diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name}, "
-                    f"tolerance {MAX_DIFF_FRACTION:.3%} at pixelmatch threshold {PIXEL_THRESHOLD}",
-                    pytrace=False)
+    bh.match_reference(actual, f"{case_id}.png", artifact=f"screenshot-{case_id}", threshold=PIXEL_THRESHOLD,
+                       max_fraction=MAX_DIFF_FRACTION)

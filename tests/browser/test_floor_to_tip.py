@@ -14,8 +14,6 @@ Refresh the reference after an intended visual change (look at it first):
 
 from __future__ import annotations
 
-import math
-import os
 import time
 
 import pytest
@@ -26,7 +24,6 @@ pytestmark = pytest.mark.browser
 
 TAB = {"design": 0, "budget": 1, "search": 2, "rubber": 3, "damping": 4}
 FTT = ".app-status-inner"
-UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
 # Same tolerance and reasoning as test_browser_screenshots.py: pixelmatch's default colour
 # threshold; at most 0.2 % of the pixels may differ (font antialiasing, rasteriser rounding).
 # A moved curve, a changed verdict colour or a missing plot differs by far more.
@@ -209,27 +206,8 @@ def test_screenshot_worked_example_matches_reference(ftt):
         actual = page.locator(".main-area").first.screenshot(animations="disabled", caret="hide", scale="css")
     finally:
         page.set_viewport_size(bh.VIEWPORT)
-    reference = bh.REFERENCE_DIR / "worked-example-vc-c.png"
-    if UPDATE:
-        if bh.in_ci():
-            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI", pytrace=False)
-        reference.parent.mkdir(parents=True, exist_ok=True)
-        reference.write_bytes(actual)
-        docs = bh.REPO_ROOT / "docs" / "screenshot-worked-example.png"
-        docs.parent.mkdir(exist_ok=True)
-        docs.write_bytes(actual)
-        return
-    assert reference.is_file(), f"no reference {reference}; create it with STM_VIS_UPDATE_SNAPSHOTS=1, look, commit"
-    diff = bh.compare_images(actual, reference, threshold=PIXEL_THRESHOLD)
-    if not diff.size_matches or diff.fraction > MAX_DIFF_FRACTION:
-        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
-        (bh.ARTIFACTS_DIR / "screenshot-worked-example.actual.png").write_bytes(actual)
-        if diff.diff_image is not None:
-            diff.diff_image.save(bh.ARTIFACTS_DIR / "screenshot-worked-example.diff.png")
-        pytest.fail(f"{diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name} "
-                    f"(size match: {diff.size_matches}); kept test-artifacts/screenshot-worked-example.*.png",
-                    pytrace=False)
-    assert not math.isnan(diff.fraction)
+    bh.match_reference(actual, "worked-example-vc-c.png", artifact="screenshot-worked-example",
+                       threshold=PIXEL_THRESHOLD, max_fraction=MAX_DIFF_FRACTION)
 
 
 def timed_design_change(ftt, n: str) -> float:

@@ -12,8 +12,6 @@ Refresh the reference after an intended visual change (look at it first):
 
 from __future__ import annotations
 
-import os
-
 import pytest
 
 import vis_core as vc
@@ -25,7 +23,6 @@ from .test_floor_to_tip import FTT, ftt_status, text_of, wait_ftt
 pytestmark = pytest.mark.browser
 
 TAB_INDEX = 5  # after design, budget, search, rubber, damping (tab order 50)
-UPDATE = os.environ.get("STM_VIS_UPDATE_SNAPSHOTS", "") not in ("", "0")
 # As test_floor_to_tip.py: pixelmatch's default colour threshold; at most 0.2 % of the pixels
 # may differ (antialiasing, rasteriser rounding). A moved curve, a different verdict colour or
 # a missing shade differs by far more.
@@ -131,20 +128,9 @@ def test_screenshot_matches_reference(tab):
     finally:
         page.set_viewport_size(bh.VIEWPORT)
     bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
-    (bh.ARTIFACTS_DIR / "screenshot-instrument.actual.png").write_bytes(actual)
-    reference = bh.REFERENCE_DIR / "instrument-oliva1998.png"
-    if UPDATE:
-        if bh.in_ci():
-            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI", pytrace=False)
-        reference.write_bytes(actual)
-        return
-    assert reference.is_file(), f"no reference {reference}; create it with STM_VIS_UPDATE_SNAPSHOTS=1, look, commit"
-    diff = bh.compare_images(actual, reference, threshold=PIXEL_THRESHOLD)
-    if not diff.size_matches or diff.fraction > MAX_DIFF_FRACTION:
-        if diff.diff_image is not None:
-            diff.diff_image.save(bh.ARTIFACTS_DIR / "screenshot-instrument.diff.png")
-        pytest.fail(f"{diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name} "
-                    f"(size match: {diff.size_matches}); kept test-artifacts/screenshot-instrument.*.png", pytrace=False)
+    (bh.ARTIFACTS_DIR / "screenshot-instrument.actual.png").write_bytes(actual)  # to look at, pass or fail
+    bh.match_reference(actual, "instrument-oliva1998.png", artifact="screenshot-instrument",
+                       threshold=PIXEL_THRESHOLD, max_fraction=MAX_DIFF_FRACTION)
     assert ftt_status(page)["tab"] == "instrument" and FTT
 
 
@@ -350,18 +336,6 @@ def test_phone_screenshot_matches_reference(screens):
         page.set_viewport_size(SCREENS["phone-390x844"][0])
         open_tab_at(page, 0, "design")
     bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
-    (bh.ARTIFACTS_DIR / "screenshot-instrument-phone.actual.png").write_bytes(actual)
-    reference = bh.REFERENCE_DIR / "instrument-oliva1998-phone.png"
-    if UPDATE:
-        if bh.in_ci():
-            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI", pytrace=False)
-        reference.write_bytes(actual)
-        return
-    assert reference.is_file(), f"no reference {reference}; create it with STM_VIS_UPDATE_SNAPSHOTS=1, look, commit"
-    diff = bh.compare_images(actual, reference, threshold=PIXEL_THRESHOLD)
-    if not diff.size_matches or diff.fraction > MAX_DIFF_FRACTION:
-        if diff.diff_image is not None:
-            diff.diff_image.save(bh.ARTIFACTS_DIR / "screenshot-instrument-phone.diff.png")
-        pytest.fail(f"{diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name} "
-                    f"(size match: {diff.size_matches}); kept test-artifacts/screenshot-instrument-phone.*.png",
-                    pytrace=False)
+    (bh.ARTIFACTS_DIR / "screenshot-instrument-phone.actual.png").write_bytes(actual)  # to look at, pass or fail
+    bh.match_reference(actual, "instrument-oliva1998-phone.png", artifact="screenshot-instrument-phone",
+                       threshold=PIXEL_THRESHOLD, max_fraction=MAX_DIFF_FRACTION)

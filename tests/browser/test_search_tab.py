@@ -19,7 +19,7 @@ import pytest
 import vis_core as vc
 from stm_vis_testkit import browser as bh
 
-from .test_floor_to_tip import MAX_DIFF_FRACTION, PIXEL_THRESHOLD, UPDATE, ftt_status, open_tab, text_of, wait_ftt
+from .test_floor_to_tip import MAX_DIFF_FRACTION, PIXEL_THRESHOLD, ftt_status, open_tab, text_of, wait_ftt
 
 pytestmark = pytest.mark.browser
 
@@ -62,21 +62,8 @@ def test_gap_noise_search_over_two_rubbers(browser, dashboard_server):
     assert "lightest passing" in table or "none passes" in table
     bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
     (bh.ARTIFACTS_DIR / "search-gap-two-rubbers.png").write_bytes(shot)  # to look at, pass or fail
-    reference = bh.REFERENCE_DIR / "search-gap-two-rubbers.png"
-    if UPDATE:
-        if bh.in_ci():
-            pytest.fail("STM_VIS_UPDATE_SNAPSHOTS is refused in CI", pytrace=False)
-        reference.write_bytes(shot)
-        return
-    assert reference.is_file(), f"no reference {reference}; create it with STM_VIS_UPDATE_SNAPSHOTS=1, look, commit"
-    diff = bh.compare_images(shot, reference, threshold=PIXEL_THRESHOLD)
-    if not diff.size_matches or diff.fraction > MAX_DIFF_FRACTION:
-        (bh.ARTIFACTS_DIR / "search-gap-two-rubbers.actual.png").write_bytes(shot)
-        if diff.diff_image is not None:
-            diff.diff_image.save(bh.ARTIFACTS_DIR / "search-gap-two-rubbers.diff.png")
-        pytest.fail(f"{diff.differing_pixels} pixels ({diff.fraction:.3%}) differ from {reference.name}; "
-                    "kept test-artifacts/search-gap-two-rubbers.*.png", pytrace=False)
-    assert not math.isnan(diff.fraction)
+    bh.match_reference(shot, "search-gap-two-rubbers.png", artifact="search-gap-two-rubbers",
+                       threshold=PIXEL_THRESHOLD, max_fraction=MAX_DIFF_FRACTION)
 
 
 #: The plot's state in the page: its frame's width, the x range (log axis), the best design's
