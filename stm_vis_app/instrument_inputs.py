@@ -293,6 +293,21 @@ def readable_chain_json(chain: vc.Chain) -> str:
     return json.dumps(coerce.readable(chain.to_dict()))
 
 
+@lru_cache(maxsize=len(PRESETS))
+def preset_chain_json(preset_id: str) -> str:
+    """The chain JSON a preset loads, as the state holds it after its check ('' for the paper's stack)."""
+    text = preset_changes(preset_id)[0]["chain_json"]
+    return checked_chain_json(text) if text else ""
+
+
+def edited_chain_json(values: dict) -> str | None:
+    """The chain of the instrument's values when it is not its preset's own (a link must carry it)."""
+    text = values["chain_json"]
+    if values["preset"] not in PRESETS or text == preset_chain_json(values["preset"]):
+        return None
+    return text or paper_chain_json()
+
+
 def loop_of(v: dict) -> vc.FeedbackLoop | None:
     """The loop the values describe (None with the feedback off)."""
     if not v["loop_on"]:

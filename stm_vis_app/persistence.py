@@ -13,6 +13,12 @@
   version 1 files (the design and view settings only) still load. An embedded file goes
   through the same reader and the same size limit as an upload.
 
+An edited isolation chain (the instrument tab) travels in the link as ``ichain``: its JSON
+zlib-compressed, base64url, when that takes at most :data:`MAX_LINK_CHAIN_CHARS` characters (an
+edited paper stack takes about 500, the largest preset about 1 300). A chain that is a preset's own
+is not written: the preset brings it. A longer edited chain is marked ``ichain=long``, and the page
+opened from it says to load the design JSON instead.
+
 What a link cannot carry: uploaded floor spectra and rubber measurements. A link made while a
 floor file is in use says so when opened (the budget then uses the criterion); the rubber's
 measured K, C and η are carried as numbers. A measured transmissibility travels in the link
@@ -35,6 +41,7 @@ from typing import Any
 import vis_core as vc
 from stm_vis_app import coerce, limits
 from stm_vis_app.coerce import InputError
+from stm_vis_app.instrument_inputs import MAX_CHAIN_CHARS, PRESETS, edited_chain_json, preset_chain_json
 from stm_vis_app.parts import Part
 from stm_vis_app.pins import from_compact, to_compact
 
@@ -56,28 +63,61 @@ LINK_FILE_KEYS = ("m_name", "m_file")
 MAX_DESIGN_FILE_BYTES = 5 * limits.MAX_UPLOAD_BYTES
 
 
+#: Longest edited chain a link carries, compressed and encoded [characters]: with a measured file
+#: (MAX_LINK_FILE_CHARS) and the other fields the query stays under MAX_QUERY_CHARS.
+MAX_LINK_CHAIN_CHARS = 2500
+LINK_CHAIN_KEY = "ichain"
+#: ``ichain``'s value for an edited chain too long for a link (never a token: tokens are longer).
+LINK_CHAIN_TOO_LONG = "long"
+
+
 @functools.lru_cache(maxsize=16)
-def link_file_token(data: bytes) -> str | None:
-    """The link's text of a measured file (zlib, base64url without padding), or None when too long."""
-    if len(data) > 16 * MAX_LINK_FILE_CHARS:  # measured numbers never compress 16×: not worth compressing
+def _token(data: bytes, max_chars: int) -> str | None:
+    """Bytes as link text (zlib, base64url without padding), or None when longer than ``max_chars``."""
+    if len(data) > 16 * max_chars:  # numbers and JSON never compress 16×: not worth compressing
         return None
     token = base64.urlsafe_b64encode(zlib.compress(data, 9)).decode("ascii").rstrip("=")
-    return token if len(token) <= MAX_LINK_FILE_CHARS else None
+    return token if len(token) <= max_chars else None
+
+
+def _token_bytes(token: str, what: str, max_chars: int, max_bytes: int, noun: str) -> bytes:
+    """Inverse of :func:`_token`, bounded: the text is measured before it is decoded, and it never
+    inflates beyond ``max_bytes`` (a small token cannot expand into a large file)."""
+    if len(token) > max_chars:
+        raise InputError(what, token, f"at most {max_chars} characters")
+    try:
+        raw = base64.urlsafe_b64decode(token + "=" * (-len(token) % 4))
+        inflate = zlib.decompressobj()
+        data = inflate.decompress(raw, max_bytes + 1)
+    except (binascii.Error, ValueError, zlib.error):
+        raise InputError(what, token, f"{noun} saved by this app") from None
+    if len(data) > max_bytes or inflate.unconsumed_tail:
+        raise InputError(what, token, f"{noun} of at most {max_bytes} bytes")
+    return data
+
+
+def link_file_token(data: bytes) -> str | None:
+    """The link's text of a measured file, or None when too long for a link."""
+    return _token(data, MAX_LINK_FILE_CHARS)
 
 
 def link_file_bytes(token: str) -> bytes:
     """Inverse of :func:`link_file_token`, bounded: never inflates beyond the upload limit."""
-    if len(token) > MAX_LINK_FILE_CHARS:
-        raise InputError("the link's measured file", token, f"at most {MAX_LINK_FILE_CHARS} characters")
+    return _token_bytes(token, "the link's measured file", MAX_LINK_FILE_CHARS, limits.MAX_UPLOAD_BYTES, "a file")
+
+
+def link_chain_token(chain_json: str) -> str:
+    """The link's ``ichain`` value of an edited chain: its token, or LINK_CHAIN_TOO_LONG."""
+    return _token(chain_json.encode("utf-8"), MAX_LINK_CHAIN_CHARS) or LINK_CHAIN_TOO_LONG
+
+
+def link_chain_json(token: str) -> str:
+    """Inverse of :func:`link_chain_token` (InputError for a token this app did not write)."""
+    data = _token_bytes(token, "the link's isolation chain", MAX_LINK_CHAIN_CHARS, MAX_CHAIN_CHARS, "a chain")
     try:
-        raw = base64.urlsafe_b64decode(token + "=" * (-len(token) % 4))
-        inflate = zlib.decompressobj()
-        data = inflate.decompress(raw, limits.MAX_UPLOAD_BYTES + 1)
-    except (binascii.Error, ValueError, zlib.error):
-        raise InputError("the link's measured file", token, "a file saved by this app") from None
-    if len(data) > limits.MAX_UPLOAD_BYTES or inflate.unconsumed_tail:
-        raise InputError("the link's measured file", token, f"a file of at most {limits.MAX_UPLOAD_BYTES} bytes")
-    return data
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError("the link's isolation chain", token, "a chain saved by this app") from None
 
 
 def _url_text(value) -> str:
@@ -105,6 +145,8 @@ def query_items(parts: dict[str, dict[str, Any]], part_classes: dict[str, type[P
                 items.append((field.url, json.dumps(to_compact(value), separators=(",", ":"), ensure_ascii=False)))
             else:
                 items.append((field.url, _url_text(value)))
+        if key == "instrument" and (edited := edited_chain_json(values)) is not None:
+            items.append((LINK_CHAIN_KEY, link_chain_token(edited)))
         if key == "measured" and values.get("file_bytes"):
             items.append((LINK_FILE_KEYS[0], str(values.get("file_name") or "measurement")))
             token = link_file_token(bytes(values["file_bytes"]))
@@ -149,7 +191,7 @@ def apply_query(state, search: str) -> list[str]:
         state.design.refuse(msg)
         return [msg]
     fields = _url_fields(state)
-    unknown = sorted(k for k in given if k not in fields and k not in LINK_FILE_KEYS)
+    unknown = sorted(k for k in given if k not in fields and k not in (*LINK_FILE_KEYS, LINK_CHAIN_KEY))
     bad = [f"The link's {coerce.clip_text(', '.join(unknown), 80)!s} {'is' if len(unknown) == 1 else 'are'} not known "
            "to this version and was ignored."] if unknown else []
     per_part: dict[str, dict] = {key: {} for key in state.parts}
@@ -185,6 +227,10 @@ def apply_query(state, search: str) -> list[str]:
                 changes.pop("floor_source", None)
                 bad.append("The link was made with an uploaded floor spectrum, which a link cannot carry; the budget "
                            "uses the floor criterion. Load the design JSON to see the measured floor.")
+            if key == "instrument":
+                chain_changes, chain_bad = _chain_of_link(changes.get("preset", cls.param["preset"].default), given)
+                changes |= chain_changes
+                bad += chain_bad
             bad += part.submit_partial(changes)
         if "measured" in state.parts:
             bad += _measured_file_of_link(state.parts["measured"], given)
@@ -193,6 +239,21 @@ def apply_query(state, search: str) -> list[str]:
     if bad:
         state.design.refuse(" ".join(bad))
     return bad
+
+
+def _chain_of_link(preset: str, given: dict) -> tuple[dict, list[str]]:
+    """The chain the link holds (its preset's own when it holds none) and what was refused."""
+    token = given.get(LINK_CHAIN_KEY)
+    own = {"chain_json": preset_chain_json(preset)} if preset in PRESETS else {}
+    if token is None:
+        return own, []
+    if token == LINK_CHAIN_TOO_LONG:
+        return own, ["The link was made with an edited isolation chain too long for a link; the instrument tab "
+                     "shows its preset's chain. Load the design JSON to see the edited chain."]
+    try:
+        return {"chain_json": link_chain_json(token)}, []
+    except InputError as exc:
+        return own, [str(exc)]
 
 
 def _measured_file_of_link(part, given: dict) -> list[str]:

@@ -153,3 +153,87 @@ def test_oversized_design_file_is_refused_before_parsing():
     assert budget == 5 * limits.MAX_UPLOAD_BYTES  # four embedded files at most, one as base64
     assert not persistence.load_json(s, b" " * (budget + 1), source="File 'big.json'")
     assert "big.json" in s.design.error and str(budget) in s.design.error
+
+
+def _edit_chain(state, item: int, field: str, value: float) -> str:
+    """Edit one number of the instrument's chain as the editor does (a new chain JSON)."""
+    data = json.loads(state.instrument.chain_text())
+    data["items"][item][field] = value
+    assert state.instrument.submit(chain_json=json.dumps(data)), state.instrument.error
+    return state.instrument.chain_json
+
+
+def test_a_link_carries_an_edited_chain():
+    """A link made after editing the chain shows that chain (it used to show the preset's)."""
+    from stm_vis_app.instrument_inputs import preset_changes
+
+    a = SessionState()
+    assert a.instrument.submit(**preset_changes("oliva1998")[0])
+    assert persistence.LINK_CHAIN_KEY not in persistence.query_of(a)  # the preset brings its own chain
+    edited = _edit_chain(a, 2, "stiffness_n_per_m", 12345.0)
+    query = persistence.query_of(a)
+    assert f"{persistence.LINK_CHAIN_KEY}=" in query and len(query) < persistence.MAX_QUERY_CHARS
+    b = SessionState()
+    assert persistence.apply_query(b, query) == []
+    assert b.instrument.preset == "oliva1998" and b.instrument.chain_json == edited
+    assert b.instrument.chain().items[2].stiffness == 12345.0
+    # the paper's stack edited (its state holds '' until edited) travels too
+    c = SessionState()
+    edited = _edit_chain(c, 0, "damping_ns_per_m", 2.5)
+    d = SessionState()
+    assert persistence.apply_query(d, persistence.query_of(c)) == [] and d.instrument.chain_json == edited
+
+
+def test_a_link_without_a_chain_gives_its_presets_chain():
+    """Missing keys mean defaults: a page with an edited chain opened at a plain link loses the edit."""
+    a = SessionState()
+    _edit_chain(a, 0, "damping_ns_per_m", 2.5)
+    assert persistence.apply_query(a, "ipreset=okano1987") == []
+    from stm_vis_app.instrument_inputs import preset_chain_json
+
+    assert a.instrument.chain_json == preset_chain_json("okano1987")
+    assert persistence.apply_query(a, "") == [] and a.instrument.chain_json == ""
+
+
+def test_a_chain_too_long_for_a_link_is_marked_and_explained():
+    a = SessionState()
+    data = json.loads(a.instrument.chain_text())
+    rng = __import__("random").Random(1)  # incompressible labels: the token exceeds MAX_LINK_CHAIN_CHARS
+    for item in data["items"]:
+        item["source"] = "".join(rng.choice("abcdefghijklmnopqrstuvwxyz0123456789") for _ in range(300))
+    assert a.instrument.submit(chain_json=json.dumps(data)), a.instrument.error
+    query = persistence.query_of(a)
+    assert f"{persistence.LINK_CHAIN_KEY}={persistence.LINK_CHAIN_TOO_LONG}" in query
+    b = SessionState()
+    bad = persistence.apply_query(b, query)
+    assert len(bad) == 1 and "too long for a link" in bad[0] and "design JSON" in bad[0]
+    assert b.instrument.chain_json == ""  # the preset's (the paper's) chain, not half a chain
+
+
+@pytest.mark.parametrize(("token", "words"), [
+    ("%25%25not-base64", "a chain saved by this app"),
+    ("x" * (persistence.MAX_LINK_CHAIN_CHARS + 1), f"at most {persistence.MAX_LINK_CHAIN_CHARS} characters"),
+])
+def test_a_broken_chain_in_a_link_is_refused_and_the_rest_kept(token, words):
+    b = SessionState()
+    bad = persistence.apply_query(b, f"lfc=200&{persistence.LINK_CHAIN_KEY}={token}")
+    assert len(bad) == 1 and "the link's isolation chain" in bad[0] and words in bad[0], bad
+    assert b.instrument.crossover_hz == 200 and b.instrument.chain_json == ""
+
+
+def test_a_small_chain_token_cannot_inflate_into_a_large_one():
+    import base64
+    import zlib
+
+    from stm_vis_app.instrument_inputs import MAX_CHAIN_CHARS
+
+    bomb = base64.urlsafe_b64encode(zlib.compress(b" " * (4 * MAX_CHAIN_CHARS), 9)).decode().rstrip("=")
+    assert len(bomb) <= persistence.MAX_LINK_CHAIN_CHARS  # small in the link, four times the limit inflated
+    bad = persistence.apply_query(SessionState(), f"{persistence.LINK_CHAIN_KEY}={bomb}")
+    assert len(bad) == 1 and f"a chain of at most {MAX_CHAIN_CHARS} bytes" in bad[0], bad
+
+
+def test_a_valid_token_of_a_bad_chain_is_refused_by_the_chain_check():
+    token = persistence.link_chain_token(json.dumps({"items": [{"kind": "no such element"}]}))
+    bad = persistence.apply_query(SessionState(), f"{persistence.LINK_CHAIN_KEY}={token}")
+    assert len(bad) == 1 and "isolation chain" in bad[0], bad
