@@ -40,10 +40,10 @@ def _load() -> str:
     return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def _old_search_passes(nominal, rubber, spread, draws, seed, max_stages, settings):
-    """The search's former path, kept here as the baseline: for every (n, chunk) the designs and
-    draws tiled into one row per pair, and each pair's isolation frequency found by the bracketed
-    crossing search (robustness._chunk_metrics), passes = crossing ≤ f_req."""
+def _tiled_passes(nominal, rubber, spread, draws, seed, max_stages, settings, verdicts):
+    """Passing draws per design by a former path, kept here as a baseline: for every (n, chunk) the
+    designs and draws tiled into one row per pair, each row's verdict by ``verdicts(m, k, c, eta,
+    settings)`` (B,)."""
     counts = np.zeros(len(nominal))
     for n in np.unique(nominal.n_stages):
         idx = np.nonzero((nominal.n_stages == n) & nominal.feasible)[0]
@@ -58,8 +58,15 @@ def _old_search_passes(nominal, rubber, spread, draws, seed, max_stages, setting
             c = np.tile(rubber.damping * fd[:, :n], tile)
             eta = np.tile(rubber.loss_factor * fd[:, :n], tile)
             m = np.repeat(masses, rows, axis=0)
-            counts[idx] += rb._chunk_metrics(m, k, c, eta, settings)["passes"].reshape(idx.size, rows).sum(axis=1)
+            counts[idx] += verdicts(m, k, c, eta, settings).reshape(idx.size, rows).sum(axis=1)
     return counts
+
+
+def _old_search_passes(nominal, rubber, spread, draws, seed, max_stages, settings):
+    """The search's former path: each pair's isolation frequency by the bracketed crossing search
+    (robustness._chunk_metrics, which also gives the gap rms on its whole grid), passes = its verdict."""
+    return _tiled_passes(nominal, rubber, spread, draws, seed, max_stages, settings,
+                         lambda *a: rb._chunk_metrics(*a)["passes"])
 
 
 def _uptime() -> str:
@@ -122,33 +129,18 @@ def _search_benchmark(n_masses: int, loop_pairs: int, spread) -> None:
 
 
 def _per_pair_gap_passes(nominal, rubber, spread, draws, seed, max_stages, settings):
-    """The gap-noise search's previous path, kept here as a baseline: every design × draw of one n
-    tiled into one row per pair, each row's own grid and kernel calls, summed in runs from its first
-    mode outward and dropped once past target² (robustness._gap_verdicts, which viscous rubber still
-    takes), the whole grid where the sum ends within the margin."""
-    counts = np.zeros(len(nominal))
-    for n in np.unique(nominal.n_stages):
-        idx = np.nonzero((nominal.n_stages == n) & nominal.feasible)[0]
-        n = int(n)
-        masses = np.repeat(nominal.plate_mass_kg[idx, None], n, axis=1)
-        masses[:, -1] += nominal.head_mass_kg
-        for j in range(rb._n_chunks(draws)):
-            rows = rb._chunk_rows(draws, j)
-            fk, fd = rb._chunk_factors(spread, seed, j, rows, max_stages)
-            tile = (idx.size, 1)
-            k = np.tile(rubber.stiffness * fk[:, :n], tile)
-            c = np.tile(rubber.damping * fd[:, :n], tile)
-            eta = np.tile(rubber.loss_factor * fd[:, :n], tile)
-            m = np.repeat(masses, rows, axis=0)
-            counts[idx] += rb._gap_verdicts(m, k, c, eta, settings).reshape(idx.size, rows).sum(axis=1)
-    return counts
+    """The gap-noise search's per-pair path: each row's own grid and kernel calls, summed in runs
+    from its first mode outward and dropped once past target² (robustness._gap_verdicts, which
+    viscous rubber still takes), the whole grid where the sum ends within the margin."""
+    return _tiled_passes(nominal, rubber, spread, draws, seed, max_stages, settings, rb._gap_verdicts)
 
 
 def _gap_search_benchmark(n_masses: int, spread, whole_grid: bool = True) -> None:
     """The robust design search for a gap-noise requirement (1 pm on VC-C, 8 kHz Q = 10 head):
     the current path (hysteretic rubber: one unit-mass kernel call per draw shared by every design,
-    the first mode's span, then bounds from the draws' shared sums with the tails bounded, then the
-    whole grid near the target; viscous rubber: the per-pair partial sums), the previous per-pair
+    bounds from per-draw constants and tables (a few lookups a pair), then finer bounds from the
+    draws' shared sums with the tails bounded, then the whole grid near the target; viscous rubber:
+    the per-pair partial sums), the previous per-pair
     path (partial sums on each pair's own grid) and the former one (every pair on its whole grid),
     same run, with the count of designs whose passing draws differ. CPU time of this process beside
     the wall time (the machine is shared, so the wall time depends on what others run)."""

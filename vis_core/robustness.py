@@ -45,19 +45,23 @@ What each metric needs (evaluated for all draws at once)
   contiguous runs, from the centre of its first mode outward, then the higher modes one
   mode's worth of points at a time, then the points below: every segment integral is ≥ 0, so
   a pair whose sum so far exceeds target² fails exactly, and is dropped there (in the
-  benchmark's searches: every pair of the viscous one at its first mode's three peak points,
-  four fifths of the hysteretic one's within the first mode's span). A pair whose whole sum ends within 1e-9 of target² is summed again
-  whole, as the Monte Carlo sums it, so the verdicts are the full integral's. Designs of equal
+  benchmark's viscous search every pair fails at its first mode's three peak points). A pair
+  whose whole sum ends within 1e-9 of target² is summed again whole, as the Monte Carlo sums
+  it, so the verdicts are the full integral's. Designs of equal
   plates share one unit-mass eigen-solve per draw (bit for bit what :func:`_modes` gives each).
 * Hysteretic rubber (no viscous term) on equal plates (:func:`_hysteretic_gap_verdicts`): |T|
   of plates m at f is |T| of unit plates at f·√m, so one kernel call per draw gives |T| at every
   design's mode points; and |T| = ∏|μ_k|/|μ_k − mω²| (μ_k the eigenvalues of K + j·ηK) does not
   decrease below f_1 nor increase above f_n, so the tails of the grid beyond the modes are
-  bounded (:func:`_tail_bounded_power`). About the modes, with the floor × head weight written
-  W = f^α·V, a pair's run of mode points inside one cell of the coarse grid sums to m^{−α/2}
-  times its draw's shared sum of G~ = f^α|T|² (the logarithmic mean is homogeneous and
-  increasing) times V's bounds on that cell, computed once (:func:`_weight_cell_bounds`): the
-  pair's gap rms² is bracketed with a kernel call only at the coarse points. A pair above target²
+  bounded (:func:`_tail_bounded_power`). Each factor |μ_k|/|μ_k − mω²| is unimodal, so between two
+  mode points ln|T| lies within per-draw bounds (:func:`_factor_bounds`); the coarse grid has one
+  point in each window of its step, so whatever coarse points a pair puts among its mode points,
+  its sum about the modes lies within per-draw constants times m^{−α/2} and the floor × head
+  weight's bounds (W = f^α·V), and its tails within per-draw tables indexed by the tail's first
+  coarse point (:func:`_draw_bounds`): a few lookups a pair decide 98.6 % of the benchmark's pairs.
+  The rest are bounded more finely: the runs of mode points inside one cell of the coarse grid sum
+  to m^{−α/2} times the draw's shared sum of G~ = f^α|T|² times V's bounds on that cell
+  (:func:`_weight_cell_bounds`), with a kernel call only at the coarse points. A pair above target²
   from below fails, below it from above passes; only those straddling it take the whole grid.
 
 The probability of passing is p̂ = k/N with standard error √(p̂(1 − p̂)/N) and Wilson's 95 %
@@ -1061,10 +1065,6 @@ _FIRST_MODE_STAGES = (
     ((14, _CENTRE_RUN[0]), (_CENTRE_RUN[1], 26)),
     ((0, 14), (26, MODE_POINTS - 1)),
 )
-#: The same for the hysteretic path (:func:`_hysteretic_gap_verdicts`), whose |T| at the mode points
-#: costs nothing per pair: its peak (ζ ≈ 0.15) rejects few pairs alone, so it starts with the centre.
-_SHARED_FIRST_MODE_STAGES = (((14, 26),), ((0, 14), (26, MODE_POINTS - 1)))
-
 
 #: Relative margin of a verdict from a partial sum: a partial sum is rejected only when it
 #: exceeds target² by more than this (the full sum's terms, summed in another order and with
@@ -1178,13 +1178,14 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
     damping ratios: a pair's mode points are its draw's unit-mass mode points over √m, and |T| at
     them is the draw's unit-mass |T| at those points, computed once per draw for every design (the
     same numbers as the pair's own kernel call, to rounding: M·ω² agrees to a few ulp). Only the
-    coarse grid's points, fixed in f, take a kernel call per pair. Then, as :func:`_gap_verdicts`:
-    the first mode's span (its points, the second mode's and the coarse grid's inside it) is
-    summed first, and a pair whose sum exceeds target² fails. The others are bounded
-    (:func:`_tail_bounded_power` with :func:`_shared_bounds_power`: the runs of mode points from
-    the draw's shared sums, the tails beyond the modes by |T|'s monotony there): above target²
-    from below fails, below it from above passes. Only pairs whose bounds straddle the target are
-    summed on their whole grid, and one whose sum ends within :data:`_VERDICT_MARGIN` of target² is
+    coarse grid's points, fixed in f, would take a kernel call per pair. Each pair is bounded first
+    from its draw's constants (:func:`_draw_bounds`, :func:`_pair_bounds`: a few lookups a pair, no
+    kernel call; in the benchmark's search they decide 98.6 % of the pairs), then, where those
+    straddle target², by :func:`_tail_bounded_power` with :func:`_shared_bounds_power` (the coarse
+    points about the modes by the kernel, the runs of mode points from the draw's shared sums, the
+    tails by |T|'s monotony): above target² from below fails, below it from above passes. Only pairs
+    whose bounds still straddle the target (or whose mode points the floor's range clips) are summed
+    on their whole grid, and one whose sum ends within :data:`_VERDICT_MARGIN` of target² is
     summed again by :func:`_chunk_metrics`' own code, so the verdicts are the full integral's.
     """
     req = s.requirement
@@ -1198,16 +1199,6 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
     unit_hz, zeta = _scaled_modes(np.ones((r, 1)), lam, damping)
     unit_pts = _mode_points(unit_hz, zeta, 0.0, np.inf)  # (r, n·MODE_POINTS), unclipped
     unit_log = _log10_response(np.ones(n), k, c, eta, unit_pts)
-    first, first_log = unit_pts[:, :MODE_POINTS], unit_log[:, :MODE_POINTS]
-    if n > 1:  # the second mode's points inside the first's span are its lowest: a prefix
-        w2 = int((unit_pts[:, MODE_POINTS : 2 * MODE_POINTS] <= first[:, -1:]).sum(axis=1).max(initial=0))
-    else:
-        w2 = 0
-    second = unit_pts[:, MODE_POINTS : MODE_POINTS + w2]
-    second_log = unit_log[:, MODE_POINTS : MODE_POINTS + w2]
-    alone = np.ones(r, dtype=bool)  # no third mode's point inside the first mode's span
-    if n > 2:
-        alone = unit_hz[:, 2] * np.exp(-MODE_REACH) * (1.0 - 1e-9) > first[:, -1]
     base = _base_points(lo, hi, 1)[0]
     nodes = s.floor_nodes
     z_static = element_stiffness(k, c, eta, _ONE)[:1]  # K(1 + jη): the same at every frequency
@@ -1219,6 +1210,7 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
         _weight_cell_bounds(base, floor, s.head_f0, s.head_q, nodes, alpha),
         alpha,
     )
+    draw_bounds = _draw_bounds(k, eta, z_static, shared[0], base, lnw_base, shared[1], alpha)
     out = np.zeros((p, r), dtype=bool)
     dstep = max(1, _SHARED_BLOCK_PAIRS // r)
     for d0 in range(0, p, dstep):
@@ -1226,29 +1218,20 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
         di, ri = (a.ravel() for a in np.meshgrid(np.arange(d0, d0 + pd), np.arange(r), indexing="ij"))
         pm = plates[di]
         sc = 1.0 / np.sqrt(pm)
-        # the first mode's span of each pair, in f; spans the floor clips take the whole grid
-        fa, fb = first[ri, 0] * sc, first[ri, -1] * sc
-        power = np.zeros(di.size)
-        open_ = ~(alone[ri] & (fa >= lo) & (fb <= hi))  # decided by the whole grid
-        cand = np.nonzero(~open_)[0]
-        for runs in _SHARED_FIRST_MODE_STAGES:
-            for i_a, i_b in runs:
-                if cand.size == 0:
-                    break
-                pts, vals = _shared_run(
-                    first, first_log, second, second_log, i_a, i_b, ri[cand], sc[cand], pm[cand], base, z_static
-                )
-                power[cand] += _gap_power(pts, vals, floor, s.head_f0, s.head_q, nodes)
-            cand = cand[power[cand] <= limit]  # the others exceed target² on a part of their grid: fail
-        open_[cand] = True
-        j = np.nonzero(open_)[0]
-        clean = (mode_lo[ri[j]] * sc[j] >= lo) & (mode_hi[ri[j]] * sc[j] <= hi)  # no mode point clipped
-        jc = j[clean]
-        if jc.size:  # bounds from the draws' shared sums about the modes, the tails bounded beyond
-            low, high = _tail_bounded_power(pm[jc], ri[jc], unit_pts, unit_log, base, lnw_base, z_static, s, shared)
+        clean = (mode_lo[ri] * sc >= lo) & (mode_hi[ri] * sc <= hi)  # no mode point clipped by the floor
+        jc = np.nonzero(clean)[0]
+        j = np.nonzero(~clean)[0]  # decided by the whole grid
+        for bounds in (_pair_bounds, _tail_bounded_power):  # a few lookups a pair, then finer bounds
+            if jc.size == 0:
+                break
+            if bounds is _pair_bounds:
+                low, high = _pair_bounds(draw_bounds, pm[jc], ri[jc], base, alpha)
+            else:
+                low, high = _tail_bounded_power(pm[jc], ri[jc], unit_pts, unit_log, base, lnw_base, z_static, s, shared)
             passes = high <= target2 * (1.0 - _VERDICT_MARGIN)
             out[di[jc[passes]], ri[jc[passes]]] = True
-            j = np.concatenate([j[~clean], jc[~passes & (low <= limit)]])  # the bounds straddle the target
+            jc = jc[~passes & (low <= limit)]  # the bounds straddle the target
+        j = np.concatenate([j, jc])
         if j.size:
             total = _shared_grid_power(pm[j], ri[j], unit_pts, unit_log, base, lo, hi, z_static, s, nodes)
             ok = total <= target2 * (1.0 - _VERDICT_MARGIN)
@@ -1262,39 +1245,6 @@ def _hysteretic_gap_verdicts(plates, k, c, eta, s: _Settings) -> np.ndarray:
                 rms = _gap_rms(g, _log10_response(mn, k[rn], c[rn], eta[rn], g), floor, s.head_f0, s.head_q)
                 out[dn, rn] = rms <= req.target_m
     return out
-
-
-def _shared_run(first, first_log, second, second_log, i_a, i_b, ri, sc, pm, base, z_static):
-    """Points (B, w) [Hz] and log10|T| (B, w) of the pairs' grids from their first mode's point i_a
-    to its point i_b, sorted (as :func:`_run_points`): the draws' (``ri``) unit-mass first- and
-    second-mode points scaled by ``sc`` = 1/√m with their shared |T|, and the coarse grid's points
-    between, with |T| of plates ``pm`` from the kernel; rows with fewer points end on repeats."""
-    fa, fb = first[ri, i_a] * sc, first[ri, i_b] * sc
-    nb = base.size
-    step = np.log(base[-1] / base[0]) / (nb - 1)
-    j0 = np.clip(np.floor(np.log(fa / base[0]) / step).astype(int) - 1, 0, nb - 1)  # one below, for rounding
-    width = int(np.ceil(np.log(fb / fa).max() / step)) + 4
-    bpts = base[np.clip(j0[:, None] + np.arange(width)[None, :], 0, nb - 1)]
-    bkeep = (bpts >= fa[:, None]) & (bpts <= fb[:, None])
-    wb = int(bkeep.sum(axis=1).max())
-    # only the columns that hold a point inside for some row: the base window's inside is a run
-    bpts = np.take_along_axis(bpts, np.argsort(~bkeep, axis=1, kind="stable")[:, :wb], axis=1)
-    sec = second[ri] * sc[:, None]
-    skeep = (sec >= fa[:, None]) & (sec <= fb[:, None])
-    ws = int(skeep.sum(axis=1).max(initial=0))
-    s0 = np.argmax(skeep, axis=1) if ws else np.zeros(ri.size, dtype=int)
-    scols = np.minimum(s0[:, None] + np.arange(ws)[None, :], max(second.shape[1] - 1, 0))
-    n = z_static[0].shape[1]
-    blog = top_log10_magnitude(pm[:, None] * np.ones(n), tuple(t[ri] for t in z_static), bpts)
-    pts = np.concatenate([first[ri, i_a : i_b + 1] * sc[:, None], np.take_along_axis(sec, scols, axis=1), bpts], axis=1)
-    vals = np.concatenate(
-        [first_log[ri, i_a : i_b + 1], np.take_along_axis(second_log[ri], scols, axis=1), blog], axis=1
-    )
-    keep = (pts >= fa[:, None]) & (pts <= fb[:, None])
-    pts = np.where(keep, pts, fb[:, None])
-    vals = np.where(keep, vals, first_log[ri, i_b : i_b + 1])
-    order = np.argsort(pts, axis=1)
-    return np.take_along_axis(pts, order, axis=1), np.take_along_axis(vals, order, axis=1)
 
 
 #: Points of the coarse grid taken beyond the lowest and the highest mode point in
@@ -1473,6 +1423,189 @@ def _draw_prefix(unit_pts, unit_log, alpha):
     lg = alpha * lx + _TWO_LN10 * np.take_along_axis(unit_log, order, axis=1)
     seg = _log_segments(lx[:, :-1], lx[:, 1:], lg[:, :-1], lg[:, 1:])
     return lx, lg, np.concatenate([np.zeros((lx.shape[0], 1)), np.cumsum(seg, axis=1)], axis=1)
+
+
+#: Slack of the per-factor bounds on ln|T| in :func:`_draw_bounds` (the eigenvalues' rounding moves
+#: Σ_k ln|μ_k/(μ_k − s)| by ~1e-14; a draw whose product differs from the kernel's |T| at its mode
+#: points by more than :data:`_FACTOR_CHECK` relative is left to the finer bounds).
+_FACTOR_SLACK = 1e-10
+_FACTOR_CHECK = 1e-11
+
+
+@dataclass(frozen=True)
+class _DrawBounds:
+    """Per-draw constants of :func:`_draw_bounds` (r draws, nb coarse points)."""
+
+    ok: np.ndarray  # (r,) the draw's bounds are usable
+    lx_min: np.ndarray  # (r,) ln of the lowest unit-mass mode point
+    lx_max: np.ndarray  # (r,) ln of the highest
+    region: tuple  # (A^-, A^+) (r,): the mode region's sum over m^{-α/2}·V, bounded
+    lower_tail: tuple  # (min, max) (r, nb): the lower tail's sum given its last coarse point j1
+    upper_tail: tuple  # (min, max) (r, nb + 1): the upper tail's sum given its first coarse point j0
+    v_tables: tuple  # sparse tables of ln V_min and ln V_max over the coarse cells
+
+
+def _sparse_tables(v, fn):
+    """Sparse table of ``fn`` (np.minimum or np.maximum) over v (nc,): level l holds fn over v[j : j + 2^l]."""
+    out = [v]
+    while 2 ** len(out) <= v.size:
+        w = 2 ** (len(out) - 1)
+        out.append(fn(out[-1][:-w], out[-1][w:]))
+    return out
+
+
+def _range_query(tables, fn, a, b):
+    """fn over v[a … b] (a ≤ b elementwise) from :func:`_sparse_tables`."""
+    lvl = np.frexp(b - a + 1)[1] - 1  # the largest l with 2^l ≤ b − a + 1 (exact for integers)
+    out = np.empty(a.shape)
+    for level in np.unique(lvl):
+        t = tables[level]
+        i = lvl == level
+        out[i] = fn(t[a[i]], t[b[i] - 2**level + 1])
+    return out
+
+
+def _factor_bounds(k, eta, lx):
+    """ln|T| of unit plates from the eigenvalues, and its bounds between consecutive points.
+
+    Without viscous damping |T(x)| = ∏_k |μ_k|/|μ_k − s|, s = (2πx)², μ_k the eigenvalues of the
+    complex stiffness matrix K + j·ηK (:func:`_tail_bounded_power`). Each factor is unimodal in s: it
+    rises up to s = Re μ_k, where it is |μ_k|/|Im μ_k|, and falls beyond. So on [x_a, x_b] its least
+    value is at an end, its largest at an end or at that peak, and ln|T| there lies within the sums
+    of the factors' bounds. ``lx``: ln x of each draw's points (r, q), ascending. Returns μ (r, n),
+    ln|T| at the points (r, q), and the bounds (L, U) on ln|T| over each interval (r, q − 1),
+    widened by :data:`_FACTOR_SLACK`.
+    """
+    r, n = k.shape
+    mu = np.linalg.eigvals(_chain(k) + 1j * _chain(k * eta))  # (r, n)
+    re, im = mu.real, mu.imag
+    ln_mu = np.log(np.abs(mu))
+    s = (TWO_PI * np.exp(lx)) ** 2
+    total = np.zeros(s.shape)
+    low_t = np.full((r, s.shape[1] - 1), -_FACTOR_SLACK)
+    high_t = np.full((r, s.shape[1] - 1), _FACTOR_SLACK)
+    with np.errstate(divide="ignore"):
+        for i in range(n):  # factor by factor: ln|μ_i| − ln|μ_i − s|
+            t = ln_mu[:, i : i + 1] - 0.5 * np.log((re[:, i : i + 1] - s) ** 2 + im[:, i : i + 1] ** 2)
+            total += t
+            ta, tb = t[:, :-1], t[:, 1:]
+            low_t += np.minimum(ta, tb)
+            inside = (s[:, :-1] < re[:, i : i + 1]) & (re[:, i : i + 1] < s[:, 1:])  # its peak between
+            high_t += np.where(inside, ln_mu[:, i : i + 1] - np.log(np.abs(im[:, i : i + 1])), np.maximum(ta, tb))
+    return mu, total, low_t, high_t
+
+
+def _draw_bounds(k, eta, z_static, prefix, base, lnw_base, v_bounds, alpha) -> _DrawBounds:
+    """Per-draw bounds that decide most pairs of :func:`_hysteretic_gap_verdicts` with a few lookups
+    a pair and no kernel call (:func:`_pair_bounds`).
+
+    The mode region (from the lowest mode point to the highest): a pair's grid there is its draw's
+    unit-mass mode points over √m with some coarse points (fixed in f) between them. With W = f^α·V
+    as in :func:`_shared_bounds_power`, G at a mode point is m^{−α/2}·V·G~(q), G~ = q^α|T|², and at a
+    coarse point between q_a and q_b it is m^{−α/2}·V·g with g within x^α·e^{2L}, x^α·e^{2U} at the
+    interval's ends (:func:`_factor_bounds`). The logarithmic mean lies between its arguments, so
+    however many coarse points fall into an interval, its pieces sum to between Δu·g⁻ and Δu·g⁺,
+    g⁻ = min(x^α e^{2L}, G~_a, G~_b), g⁺ = max(x^α e^{2U}, G~_a, G~_b): at most ``loss`` below the
+    interval's own segment and ``gain`` above it. The coarse grid holds one point in each window
+    [w, w + h) of ln f (h its step), so at most one interval per window is broken: the region's sum
+    lies within m^{−α/2}·[V_min·(Σ exact − Σ_w max loss), V_max·(Σ exact + Σ_w max gain)], the
+    maxima over the intervals reaching into each window of a partition from the lowest mode point.
+
+    The tails (only coarse points, W fixed in f) by |T|'s monotony beyond the modes, on a ladder of
+    unit-mass points x_k = x_max·e^{2kh}: the coarse points b_j with b_j√m in [x_k, x_{k+1}) are
+    exactly j0 + 2k and j0 + 2k + 1 (j0 the tail's first), with |T| ≤ |T(x_k)| and ≥ |T(x_{k+1})|
+    there, so the tail's bounds are per-draw functions of j0 alone, tabulated for every j0 (the lower
+    tail likewise from x_min·e^{−2kh}). The segment joining the last mode point to the tail's first
+    coarse point is ≤ h·|T(x_max)|²·max W on its cell, ≥ 0.
+
+    A draw is marked not ``ok`` (its pairs left to the finer bounds) where the eigenvalues' product
+    differs from the kernel's |T| at its mode points by more than :data:`_FACTOR_CHECK`, or where
+    some Re μ_k lies outside its lowest and highest mode points (the tails' monotony).
+    """
+    lx, lg, _ = prefix
+    r, n = k.shape
+    nb = base.size
+    h = np.log(base[-1] / base[0]) / (nb - 1)
+    mu, total, low_t, high_t = _factor_bounds(k, eta, lx)
+    s_lo, s_hi = (TWO_PI * np.exp(lx[:, 0])) ** 2, (TWO_PI * np.exp(lx[:, -1])) ** 2
+    ln_t = 0.5 * (lg - alpha * lx)  # ln|T| at the mode points, from the kernel
+    ok = np.all(np.abs(total - ln_t) <= _FACTOR_CHECK * (1.0 + np.abs(ln_t)), axis=1)
+    ok &= (s_lo < mu.real.min(axis=1)) & (s_hi > mu.real.max(axis=1))
+    ua, ub, la, lb = lx[:, :-1], lx[:, 1:], lg[:, :-1], lg[:, 1:]
+    du = ub - ua
+    gm = np.minimum(np.minimum(alpha * ua, alpha * ub) + 2.0 * low_t, np.minimum(la, lb))
+    gp = np.maximum(np.maximum(alpha * ua, alpha * ub) + 2.0 * high_t, np.maximum(la, lb))
+    exact = _log_segments(ua, ub, la, lb)
+    with np.errstate(over="ignore", invalid="ignore"):
+        loss = np.maximum(exact - du * np.exp(gm), 0.0)  # at most this much lost where coarse points fall
+        gain = np.maximum(du * np.exp(gp) - exact, 0.0)  # at most this much gained
+    # windows of h from the lowest mode point: the largest loss (gain) of an interval reaching into each
+    ka = np.floor((ua - lx[:, :1]) / h).astype(int)
+    kb = np.floor((ub - lx[:, :1]) / h).astype(int)
+    w_loss, w_gain = np.zeros((r, int(kb.max()) + 1)), np.zeros((r, int(kb.max()) + 1))
+    rows = np.broadcast_to(np.arange(r)[:, None], ka.shape)
+    for off in range(int((kb - ka).max()) + 1):  # an interval wider than h reaches into several windows
+        kw = np.minimum(ka + off, kb)
+        np.maximum.at(w_loss, (rows, kw), loss)
+        np.maximum.at(w_gain, (rows, kw), gain)
+    total_exact = exact.sum(axis=1)
+    region = (total_exact - w_loss.sum(axis=1), total_exact + w_gain.sum(axis=1))
+    # the tails: Σ Δu·max(W_a, W_b) and Σ Δu·min(W_a, W_b) of each coarse segment, and max W on each cell
+    lvmin, lvmax = v_bounds
+    ubase = np.log(base)
+    seg_max = np.diff(ubase) * np.exp(np.maximum(lnw_base[:-1], lnw_base[1:]))
+    seg_min = np.diff(ubase) * np.exp(np.minimum(lnw_base[:-1], lnw_base[1:]))
+    w_cell = h * np.exp(lvmax + np.maximum(alpha * ubase[:-1], alpha * ubase[1:]))
+    kk = nb // 2 + 1
+    steps = 2.0 * h * np.arange(kk + 3)
+    ones = np.ones(n)
+    t_up = np.exp(_TWO_LN10 * top_log10_magnitude(ones, z_static, np.exp(lx[:, -1:] + steps[None, :])))
+    t_dn = np.exp(_TWO_LN10 * top_log10_magnitude(ones, z_static, np.exp(lx[:, :1] - steps[None, :])))
+    # group i holds the coarse points j0 + 2i, j0 + 2i + 1 (up) and j1 − 2i, j1 − 2i − 1 (down): the
+    # tables are (r, groups) @ (groups, nb) with the segments of each group for each j0 (j1)
+    pad = np.zeros(2 * kk + 4)
+    up = 2 * np.arange(kk + 1)[:, None] + np.arange(nb + 1)[None, :]  # segment index of group i's first point
+    dn = pad.size - 2 * np.arange(kk + 1)[:, None] - 1 + np.arange(nb)[None, :]
+    sp, sm = np.concatenate([seg_max, pad]), np.concatenate([seg_min, pad])
+    sl, sn = np.concatenate([pad, seg_max]), np.concatenate([pad, seg_min])
+    up_max = t_up[:, : kk + 1] @ (sp[up] + sp[up + 1])
+    up_min = t_up[:, 1 : kk + 2] @ sm[up] + t_up[:, 2 : kk + 3] @ sm[up + 1]
+    dn_max = t_dn[:, : kk + 1] @ (sl[dn] + sl[dn - 1])
+    dn_min = t_dn[:, 1 : kk + 2] @ sn[dn] + t_dn[:, 2 : kk + 3] @ sn[dn - 1]
+    up_max += t_up[:, :1] * w_cell[np.clip(np.arange(nb + 1) - 1, 0, nb - 2)][None, :]  # the joining segment
+    dn_max += t_dn[:, :1] * w_cell[np.minimum(np.arange(nb), nb - 2)][None, :]
+    return _DrawBounds(
+        ok=ok,
+        lx_min=lx[:, 0],
+        lx_max=lx[:, -1],
+        region=region,
+        lower_tail=(dn_min, dn_max),
+        upper_tail=(up_min, up_max),
+        v_tables=(_sparse_tables(lvmin, np.minimum), _sparse_tables(lvmax, np.maximum)),
+    )
+
+
+def _pair_bounds(db: _DrawBounds, pm, ri, base, alpha):
+    """Bounds (low, high) [m²] (B,) on the gap rms² of pairs (plate mass pm, draw ri) whose mode
+    points all lie inside the floor's range, from :func:`_draw_bounds` (a few lookups a pair)."""
+    nb = base.size
+    h = np.log(base[-1] / base[0]) / (nb - 1)
+    half = 0.5 * np.log(pm)
+    u0 = np.log(base[0])
+    j0 = np.clip(np.ceil((db.lx_max[ri] - half - u0) / h).astype(int), 1, nb)  # the upper tail's first point
+    j1 = np.clip(np.floor((db.lx_min[ri] - half - u0) / h).astype(int), 0, nb - 1)  # the lower tail's last
+    c_hi = np.clip(j0 - 1, 0, nb - 2)
+    c_lo = np.minimum(j1, c_hi)
+    tmin, tmax = db.v_tables
+    lv_lo = _range_query(tmin, np.minimum, c_lo, c_hi)
+    lv_hi = _range_query(tmax, np.maximum, c_lo, c_hi)
+    lnc = -alpha * half
+    a_lo, a_hi = db.region
+    low = np.exp(lnc + lv_lo) * a_lo[ri] + db.lower_tail[0][ri, j1] + db.upper_tail[0][ri, j0]
+    high = np.exp(lnc + lv_hi) * a_hi[ri] + db.lower_tail[1][ri, j1] + db.upper_tail[1][ri, j0]
+    bad = ~db.ok[ri]
+    low[bad], high[bad] = 0.0, np.inf
+    return low, high
 
 
 def _log_segments(ua, ub, la, lb):

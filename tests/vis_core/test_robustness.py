@@ -528,9 +528,128 @@ def test_tail_bounds_enclose_the_whole_grid_sum():
             assert np.any(high > low * (1 + 1e-6)) and np.any(high_s > low_s * (1 + 1e-6))
 
 
+def test_factor_bounds_hold_between_the_points():
+    """ln|T| of unit plates between two consecutive mode points lies within the per-draw bounds of
+    robustness._factor_bounds (each factor |μ_k|/|μ_k − s| unimodal in s), checked by the kernel at
+    random points inside every interval; the eigenvalues' product is the kernel's |T| at the points;
+    and the bounds are tight, so the check can fail: for one stage exactly the ends' values (one
+    factor, monotone between the points) plus the slack, from two stages on a median excess over the
+    ends' spread of 0.007–0.03 in ln|T| (measured; held to 0.05)."""
+    from vis_core import robustness as rb
+
+    rng = np.random.default_rng(11)
+    for n in (1, 2, 5, 8):
+        k, c, eta = _hysteretic_draws(30 + n, 25, n)
+        lam, damping = rb._unit_modes(k, c, eta)
+        f_u, z_u = rb._scaled_modes(np.ones((25, 1)), lam, damping)
+        pts = np.sort(rb._mode_points(f_u, z_u, 0.0, np.inf), axis=1)
+        lx = np.log(pts)
+        _, total, low, high = rb._factor_bounds(k, eta, lx)
+        kernel = np.log(10.0) * rb._log10_response(np.ones(n), k, c, eta, pts)
+        np.testing.assert_allclose(total, kernel, rtol=0, atol=1e-11 * (1 + np.abs(kernel).max()))
+        for _ in range(4):  # random points strictly inside each interval
+            x = np.exp(lx[:, :-1] + rng.uniform(0.0, 1.0, low.shape) * np.diff(lx, axis=1))
+            got = np.log(10.0) * rb._log10_response(np.ones(n), k, c, eta, x)
+            assert np.all(got >= low - 1e-12) and np.all(got <= high + 1e-12)  # rounding of the logs
+        excess = high - low - np.abs(np.diff(total, axis=1))
+        assert np.median(excess) < (3e-10 if n == 1 else 0.05)
+
+
+def _pair_bounds_case(floor, n, seed, pairs):
+    """Random draws and plate masses of one n on ``floor``: the pairs' per-draw bounds
+    (robustness._pair_bounds) and each pair's own grid's sum (its own kernel call), clean pairs only."""
+    from vis_core import robustness as rb
+
+    req = GapNoiseRequirement(floor, 8000.0, 10.0, 4e-12)
+    _, s = rb._requirement_and_settings(req, None, 8000.0, 10.0, None, ())
+    lo, hi = floor.freq_hz[0], floor.freq_hz[-1]
+    base = rb._base_points(lo, hi, 1)[0]
+    lnw = rb._ln_gap_weight(base, floor, 8000.0, 10.0, s.floor_nodes)
+    alpha = rb._weight_exponent(floor)
+    draws = 40
+    k, c, eta = _hysteretic_draws(seed, draws, n)
+    lam, damping = rb._unit_modes(k, c, eta)
+    f_u, z_u = rb._scaled_modes(np.ones((draws, 1)), lam, damping)
+    pts = rb._mode_points(f_u, z_u, 0.0, np.inf)
+    log_u = rb._log10_response(np.ones(n), k, c, eta, pts)
+    z_static = rb.element_stiffness(k, c, eta, rb._ONE)[:1]
+    db = rb._draw_bounds(k, eta, z_static, rb._draw_prefix(pts, log_u, alpha), base, lnw,
+                         rb._weight_cell_bounds(base, floor, 8000.0, 10.0, s.floor_nodes, alpha), alpha)
+    rng = np.random.default_rng(seed)
+    pm = np.exp(rng.uniform(np.log(0.004), np.log(3.0), pairs))  # every shift of the coarse grid
+    ri = rng.integers(0, draws, pairs)
+    clean = (pts[ri].min(axis=1) / np.sqrt(pm) >= lo) & (pts[ri].max(axis=1) / np.sqrt(pm) <= hi)
+    pm, ri = pm[clean], ri[clean]
+    low, high = rb._pair_bounds(db, pm, ri, base, alpha)
+    m = np.repeat(pm[:, None], n, axis=1)
+    f_m, z_m = rb._scaled_modes(pm[:, None], lam[ri], tuple(None if d is None else d[ri] for d in damping))
+    g = rb._response_grid(f_m, z_m, lo, hi)
+    ref = rb._gap_power(g, rb._log10_response(m, k[ri], c[ri], eta[ri], g), floor, 8000.0, 10.0)
+    return db, low, high, ref
+
+
+def test_draw_bounds_enclose_the_whole_grid_sum():
+    """The search's first bounds (robustness._draw_bounds and _pair_bounds: per-draw constants and
+    tables, a few lookups a pair) enclose each pair's gap rms² on its own grid with its own kernel
+    call (robustness._chunk_metrics' sum): low ≤ sum ≤ high on random plate masses (every shift of
+    the coarse grid against the mode points), stage counts and floors (VC-C, one that ends among the
+    modes, one with kinks: α ≠ 2 and V far from flat); and tight enough to decide most pairs of the
+    search (high/low − 1 on VC-C: median 0.25 for one stage, 0.09–0.12 from two on, at most 0.53 and
+    0.40 measured; held to 0.35 and 0.15, at most 0.8 and 0.6)."""
+    vcc = vc.criterion_spectrum("VC-C")
+    narrow = vc.FloorSpectrum(vcc.freq_hz[400:1400], vcc.displacement_psd[400:1400], "VC-C 3.6–600 Hz")
+    rng = np.random.default_rng(3)
+    f = np.geomspace(0.5, 2e4, 900)
+    kinked = vc.FloorSpectrum(f, 1e-14 * f**-3.5 * np.exp(np.cumsum(rng.normal(0, 0.03, f.size))), "kinked")
+    for floor in (vcc, narrow, kinked):
+        for n in (1, 2, 4, 8):
+            db, low, high, ref = _pair_bounds_case(floor, n, 40 + n, 1500)
+            assert db.ok.all() and ref.size > 300
+            # the bounds hold up to rounding (sums of the same terms in another order: 1e-13 relative)
+            assert np.all(low <= ref * (1 + 1e-11)) and np.all(ref <= high * (1 + 1e-11))
+            assert np.all(high > low * (1 + 1e-6))  # bounds, not the sum itself
+            if floor is vcc:
+                ratio = high / low - 1
+                assert np.median(ratio) < (0.35 if n == 1 else 0.15) and ratio.max() < (0.8 if n == 1 else 0.6)
+
+
+def test_draw_bounds_left_to_the_finer_bounds_when_unchecked(monkeypatch):
+    """A draw whose eigenvalues' product cannot be checked against the kernel (the check forced to
+    fail) gets no first bounds (0, inf): its pairs take the finer bounds and the whole grid, and the
+    search's verdicts are still the full grid's."""
+    from vis_core import robustness as rb
+
+    monkeypatch.setattr(rb, "_FACTOR_CHECK", -1.0)
+    db, low, high, _ = _pair_bounds_case(vc.criterion_spectrum("VC-C"), 3, 7, 200)
+    assert not db.ok.any() and np.all(low == 0) and np.all(high == np.inf)
+    plates = np.geomspace(0.01, 1.0, 7)
+    k, c, eta = _hysteretic_draws(8, 30, 3)
+    m = np.repeat(np.repeat(plates[:, None], 3, axis=1), 30, axis=0)
+    floor = vc.criterion_spectrum("VC-C")
+    _, s0 = rb._requirement_and_settings(GapNoiseRequirement(floor, 8000.0, 10.0, 4e-12), None, 8000.0, 10.0,
+                                         None, ())
+    rms = rb._chunk_metrics(m, *(np.tile(a, (7, 1)) for a in (k, c, eta)), s0)["gap_rms_m"]
+    target = float(np.median(rms))
+    _, s = rb._requirement_and_settings(GapNoiseRequirement(floor, 8000.0, 10.0, target), None, 8000.0, 10.0,
+                                        None, ())
+    np.testing.assert_array_equal(rb._hysteretic_gap_verdicts(plates, k, c, eta, s), (rms <= target).reshape(7, 30))
+
+
+def test_range_query_is_the_brute_force_extreme():
+    """The sparse tables behind the weight's bounds over a pair's cells give min and max over every
+    range [a, b] of a random vector, as numpy's own min and max do."""
+    from vis_core import robustness as rb
+
+    v = np.random.default_rng(2).normal(size=93)
+    a, b = np.triu_indices(v.size)
+    for fn, ref in ((np.minimum, np.min), (np.maximum, np.max)):
+        got = rb._range_query(rb._sparse_tables(v, fn), fn, a, b)
+        np.testing.assert_array_equal(got, [ref(v[i : j + 1]) for i, j in zip(a, b)])
+
+
 def test_hysteretic_search_verdicts_are_the_full_grids():
     """The search's path for hysteretic plates of equal mass (one unit-mass kernel call per draw
-    shared by every design, the first mode's span first, then bounded tails, then the whole grid,
+    shared by every design, per-draw bounds first, then finer bounds, then the whole grid,
     then the full path's own sum within the margin) gives robustness._chunk_metrics' verdicts, pair
     for pair: at targets where most pairs fail, most pass, and at a pair's own rms (the margin)."""
     from vis_core import robustness as rb
