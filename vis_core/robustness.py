@@ -1561,17 +1561,25 @@ def _draw_bounds(k, eta, z_static, prefix, base, lnw_base, v_bounds, alpha) -> _
     ones = np.ones(n)
     t_up = np.exp(_TWO_LN10 * top_log10_magnitude(ones, z_static, np.exp(lx[:, -1:] + steps[None, :])))
     t_dn = np.exp(_TWO_LN10 * top_log10_magnitude(ones, z_static, np.exp(lx[:, :1] - steps[None, :])))
-    # group i holds the coarse points j0 + 2i, j0 + 2i + 1 (up) and j1 − 2i, j1 − 2i − 1 (down): the
-    # tables are (r, groups) @ (groups, nb) with the segments of each group for each j0 (j1)
+    # group i holds the coarse points j0 + 2i, j0 + 2i + 1 (up) and j1 − 2i, j1 − 2i − 1 (down): each
+    # table is Σ_i |T(x_i)|²·(its group's segments for that j0 or j1), one product of (r, ladder) with
+    # (ladder, nb) for the max and min tables together (einsum: a BLAS call this small costs more
+    # in threads than in arithmetic)
     pad = np.zeros(2 * kk + 4)
     up = 2 * np.arange(kk + 1)[:, None] + np.arange(nb + 1)[None, :]  # segment index of group i's first point
     dn = pad.size - 2 * np.arange(kk + 1)[:, None] - 1 + np.arange(nb)[None, :]
     sp, sm = np.concatenate([seg_max, pad]), np.concatenate([seg_min, pad])
     sl, sn = np.concatenate([pad, seg_max]), np.concatenate([pad, seg_min])
-    up_max = t_up[:, : kk + 1] @ (sp[up] + sp[up + 1])
-    up_min = t_up[:, 1 : kk + 2] @ sm[up] + t_up[:, 2 : kk + 3] @ sm[up + 1]
-    dn_max = t_dn[:, : kk + 1] @ (sl[dn] + sl[dn - 1])
-    dn_min = t_dn[:, 1 : kk + 2] @ sn[dn] + t_dn[:, 2 : kk + 3] @ sn[dn - 1]
+    m_up = np.zeros((kk + 3, 2, nb + 1))
+    m_up[: kk + 1, 0] = sp[up] + sp[up + 1]  # |T| ≤ |T(x_i)| on group i
+    m_up[1 : kk + 2, 1] += sm[up]  # |T| ≥ |T(x_{i+1})| on its first segment, |T(x_{i+2})| on its second
+    m_up[2 : kk + 3, 1] += sm[up + 1]
+    m_dn = np.zeros((kk + 3, 2, nb))
+    m_dn[: kk + 1, 0] = sl[dn] + sl[dn - 1]
+    m_dn[1 : kk + 2, 1] += sn[dn]
+    m_dn[2 : kk + 3, 1] += sn[dn - 1]
+    up_max, up_min = np.moveaxis(np.einsum("ri,isj->rsj", t_up, m_up), 1, 0)
+    dn_max, dn_min = np.moveaxis(np.einsum("ri,isj->rsj", t_dn, m_dn), 1, 0)
     up_max += t_up[:, :1] * w_cell[np.clip(np.arange(nb + 1) - 1, 0, nb - 2)][None, :]  # the joining segment
     dn_max += t_dn[:, :1] * w_cell[np.minimum(np.arange(nb), nb - 2)][None, :]
     return _DrawBounds(
