@@ -27,6 +27,22 @@ plot's data source) raises "_pending_writes should be non-None when we have a do
 the page's callback, and the change never reaches the browser: a search said "Searching…"
 forever. Running the handler in a next-tick callback is right on every Panel (Bokeh always runs
 those with the document locked), so this one is not limited to :data:`CHECKED_PANEL`.
+
+Every tab as tall as its own content (:data:`TABS_FIT_CSS`, a stylesheet of the page's Tabs):
+BokehJS lays a Tabs' children out in one grid cell (``grid-area: stack``) and Panel hides the
+inactive ones with ``visibility: hidden`` and ``aria-hidden="true"`` (holoviz/panel PR #3329;
+Panel 1.9 and 1.10 alike), so the cell, and each tab, is as tall as the tallest tab: below a short
+tab the page scrolled through a screen or more of white (3000 px on a phone under "Measured
+transmissibility"). Panel's ``dynamic=True`` renders only the active tab, but it sends a tab's
+whole model (every plot's data, the 3D surface) again at each visit and leaves the hidden tabs
+without browser views. The stylesheet instead takes the hidden children out of the cell
+(absolutely placed at its top, their own natural height: nothing inside is laid out again) and
+clips what they reach below it (``overflow-y: clip``, which makes no scroll box). A Tabs with a
+clipping overflow loses its content-sized minimum in its flex column, so it is kept from
+shrinking (``flex-shrink: 0``) and uncapped (``max-height: none``; BokehJS caps children at their
+parent's height). If Panel stops marking hidden tabs with ``aria-hidden`` the rule matches
+nothing and the tabs are as before, so it is not limited to :data:`CHECKED_PANEL`; the canary in
+tests/app/test_compat.py and tests/browser/test_tab_heights.py say so.
 """
 
 from __future__ import annotations
@@ -108,3 +124,10 @@ def on_click(session, button, part, fn, what: str) -> None:
     server; module docstring); an error is reported on ``part`` as ``what``."""
     handler = safe(part, lambda: fn(), what)
     button.on_click(lambda _event: session.scheduler.call_soon(handler))
+
+
+#: Each tab of a ``pn.Tabs`` as tall as its own content (a stylesheet of the Tabs; module docstring).
+TABS_FIT_CSS = """
+:host { position: relative; overflow-y: clip; flex-shrink: 0; max-height: none; }
+:host > [aria-hidden="true"] { position: absolute; left: 0; right: 0; top: 0; max-height: none; }
+"""

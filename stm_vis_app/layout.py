@@ -25,6 +25,7 @@ import os
 
 import panel as pn
 
+from stm_vis_app import compat
 from stm_vis_app.views.controls import heading
 
 TITLE = "stm-vis · STM vibration isolation stack (Oliva et al., RSI 63, 3326, 1992)"
@@ -156,6 +157,7 @@ STACKED_CHILD_CSS = f"""
 }}
 """
 #: Tab headers wrap onto a second line rather than being cut (every header visible at any width).
+#: The Tabs also get :data:`stm_vis_app.compat.TABS_FIT_CSS`: each tab as tall as its own content.
 TABS_CSS = f"""
 .bk-header, .bk-headers-wrapper {{ flex-wrap: wrap; overflow: visible; }}
 .bk-header .bk-tab {{ white-space: nowrap; }}
@@ -248,7 +250,7 @@ def build(page) -> pn.viewable.Viewable:
         holder.stylesheets = [*holder.stylesheets, PHONE_NO_MIN_WIDTH_CSS]
     page.tabs = pn.Tabs(*[(tab.title, page.tab_holder(tab.id)) for tab in page.tab_specs],
                         sizing_mode="stretch_width", css_classes=["main-tabs"], margin=(4, 4),
-                        stylesheets=[TABS_CSS, PHONE_NO_MIN_WIDTH_CSS])
+                        stylesheets=[TABS_CSS, PHONE_NO_MIN_WIDTH_CSS, compat.TABS_FIT_CSS])
     main = pn.Column(key_strip, page.tabs, pn.Spacer(height=24), sizing_mode="stretch_width", css_classes=["main-area"],
                      margin=0, stylesheets=[MAIN_CSS], styles={"overflow-y": "auto", "height": f"calc(100dvh - {HEADER_HEIGHT}px)"})
     body = pn.Row(sidebar, main, sizing_mode="stretch_width", margin=0, css_classes=["page-body"], stylesheets=[BODY_CSS])

@@ -123,3 +123,30 @@ def test_canary_panel_runs_coroutines_unlocked():
     that path: check whether the workaround is still needed."""
     assert "async_executor" in inspect.getsource(type(pn.state).execute)
     assert "_event_coroutine" in inspect.getsource(pn.reactive.Reactive._server_event)
+
+
+def test_canary_panel_hides_inactive_tabs_in_one_grid_cell_with_aria_hidden():
+    """compat.TABS_FIT_CSS takes the tabs Panel marks ``aria-hidden="true"`` (and hides with
+    ``visibility: hidden``, holoviz/panel PR #3329) out of the grid cell BokehJS stacks every tab
+    in. Read from the bundles the browser runs: when this fails, Panel hides tabs another way (the
+    rule then matches nothing, and tests/browser/test_tab_heights.py fails) or BokehJS no longer
+    stacks them (the rule may be unneeded): recheck compat.py."""
+    import re
+    from pathlib import Path
+
+    import bokeh
+
+    panel_js = (Path(pn.__file__).parent / "dist" / "panel.min.js").read_text(encoding="utf-8")
+    assert re.search(r'visibility\s*=\s*"hidden"[^}]{0,200}setAttribute\(\s*"aria-hidden"\s*,\s*"true"\s*\)', panel_js)
+    bokeh_js = (Path(bokeh.__file__).parent / "server" / "static" / "js" / "bokeh.min.js").read_text(encoding="utf-8")
+    assert re.search(r'grid_area\s*:\s*"stack"', bokeh_js)
+
+
+def test_the_pages_tabs_carry_the_fit_stylesheet():
+    from stm_vis_app.page import Page
+
+    page = Page()
+    try:
+        assert compat.TABS_FIT_CSS in page.tabs.stylesheets
+    finally:
+        page.close()
