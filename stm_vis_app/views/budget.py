@@ -21,7 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 import panel as pn
-from bokeh.models import ColumnDataSource, CustomJS, Div, HoverTool, Label, Range1d, Scatter, Span, VStrip
+from bokeh.models import ColumnDataSource, HoverTool, Label, Range1d, Span
 from bokeh.plotting import figure
 
 import vis_core as vc
@@ -29,7 +29,7 @@ from stm_vis_app import a11y, results, wording
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.floor_inputs import QUANTITIES, FloorInputs, floor_of
 from stm_vis_app.safety import safe
-from stm_vis_app.views.bode import KEY_LIST_CSS, key_html
+from stm_vis_app.views.legends import PlotKey
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 
@@ -101,65 +101,6 @@ def verdict_cards(r) -> list:
         ("most gap noise at", fmt_hz(b.dominant_frequency_hz)),
         (f"lowest head f0 for {inp.target_pm:g} pm (Q {inp.head_q:g})", fmt_hz(need.f0_min_hz)),
     ]
-
-
-#: Narrowest plot frame [px] that keeps its legend on the canvas (below the plot, in rows of
-#: three). On a phone the frame is ~280 px, and beside these tabs' inputs on a 1024 px screen
-#: ~260 px: a legend of three columns is wider than that canvas (the instrument's was cut at the
-#: right edge), and one inside the frame covers a third of the curves. Narrower frames get the
-#: legend as a list under the plot whose entries wrap (:func:`stm_vis_app.views.bode.key_html`).
-KEY_MIN_FRAME_PX = 420
-#: Run in the browser whenever the plot is laid out again (a turned phone, a resized window).
-NARROW_KEY_JS = """
-const narrow = fig.inner_width > 0 && fig.inner_width < min_px;
-if (legend.visible === narrow) { legend.visible = !narrow; }
-if (key.visible !== narrow) { key.visible = narrow; }
-"""
-
-
-class PlotKey:
-    """A figure's legend below its frame, never over the curves nor past the canvas: on the canvas
-    while the frame is at least :data:`KEY_MIN_FRAME_PX` wide, else a list under the plot
-    (:attr:`div`, the Bode view's phone key). Chosen in the browser from the frame's own width,
-    not the screen's: the same plot is narrow on a phone and beside its inputs at 1024 px."""
-
-    def __init__(self, fig, name: str, ncols: int = 3):
-        self.legend = legend = fig.legend[0]
-        if legend in fig.center:
-            fig.center.remove(legend)
-            legend.update(location="center", ncols=ncols, label_text_font_size="8.5pt", border_line_alpha=0, margin=2,
-                          padding=4, spacing=6)
-            fig.add_layout(legend, "below")
-        self.div = Div(text="", name=name, css_classes=["plot-key", name], sizing_mode="stretch_width", stylesheets=[KEY_LIST_CSS],
-                       margin=(0, 8, 4, 8), visible=False)
-        fig.js_on_change("inner_width", CustomJS(args=dict(fig=fig, legend=legend, key=self.div, min_px=KEY_MIN_FRAME_PX),
-                                                 code=NARROW_KEY_JS))
-        self.refresh()
-
-    def entries(self) -> list[tuple[str, str, str, str]]:
-        """(label, colour, dash, kind) of the legend's shown entries, in its order."""
-        out = []
-        for item in self.legend.items:
-            if not item.visible or not item.renderers:
-                continue
-            label = item.label.get("value") if isinstance(item.label, dict) else getattr(item.label, "value", item.label)
-            g = item.renderers[0].glyph
-            if isinstance(g, VStrip):
-                out.append((str(label), g.fill_color, "solid", "band"))
-            elif isinstance(g, Scatter):
-                out.append((str(label), g.fill_color, "solid", "points"))
-            else:
-                out.append((str(label), g.line_color, g.line_dash, "line"))
-        return out
-
-    def refresh(self) -> None:
-        """The list again after an entry was shown, hidden or renamed."""
-        text = key_html(self.entries())
-        if self.div.text != text:
-            self.div.text = text
-
-    def pane(self):
-        return pn.pane.Bokeh(self.div, sizing_mode="stretch_width", margin=0)
 
 
 # --------------------------------------------------------------------------------------

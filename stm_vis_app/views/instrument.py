@@ -49,7 +49,8 @@ from stm_vis_app.instrument_inputs import (
     value_at,
 )
 from stm_vis_app.safety import safe
-from stm_vis_app.views.budget import CSS, PlotKey, cards_html, esc, fmt_hz, fmt_len, label
+from stm_vis_app.views.budget import CSS, cards_html, esc, fmt_hz, fmt_len, label
+from stm_vis_app.views.legends import PlotKey
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 

@@ -19,6 +19,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import wording
+from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.registry import View, register_view
 
 #: Mode shapes drawn at once (the lowest ones: they carry the floor's motion to the top).
@@ -115,9 +116,7 @@ class ModesView(View):
             items.append(LegendItem(label="", renderers=[line], visible=False))
         self.markers = [r for r in fig.renderers if r not in self.lines]
         self.legend_items = items
-        fig.add_layout(Legend(items=items, name="modes-legend", location="center", orientation="horizontal",
-                              ncols=LEGEND_COLUMNS, click_policy="hide", label_text_font_size="9pt", border_line_alpha=0,
-                              spacing=8, padding=2, margin=2), "below")  # 8 px between entries
+        legend_below(fig, Legend(items=items, name="modes-legend", click_policy="hide"), ncols=LEGEND_COLUMNS, padding=2)
         fig.add_tools(HoverTool(renderers=self.lines, tooltips=[("mode", "$name"), ("stage", "@stage"),
                                                                 ("displacement", "@x{0.000}")]))
         fig.x_range.start, fig.x_range.end = -1.15, 1.15

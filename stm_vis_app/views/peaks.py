@@ -20,6 +20,7 @@ from bokeh.plotting import figure
 import vis_core as vc
 from stm_vis_app import results
 from stm_vis_app.view_settings import TREND_NK, log_grid
+from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.registry import View, register_view
 
 MAX_DAMPINGS = 6
@@ -146,10 +147,10 @@ class PeaksView(View):
             self.lines.append(line)
             items.append(LegendItem(label=value(""), renderers=[p, line], visible=False))  # a dot on its fit line
         self.legend_items = items
-        self.legend = Legend(items=items, name="peaks-legend", location="top_left", orientation="vertical",
-                             label_text_font_size="9pt", border_line_alpha=0, spacing=0, padding=2, margin=4,
-                             label_height=LEGEND_ROW_PX - 2, glyph_height=LEGEND_ROW_PX - 2)
-        self.fig.add_layout(self.legend, "below")
+        # a list, one damping a row, at the frame's left
+        self.legend = legend_below(self.fig, Legend(items=items, name="peaks-legend"), ncols=None, location="top_left",
+                                   orientation="vertical", spacing=0, padding=2, margin=4,
+                                   label_height=LEGEND_ROW_PX - 2, glyph_height=LEGEND_ROW_PX - 2)
         self.fig.add_tools(HoverTool(renderers=self.points, tooltips=[("K", "@k{0.[000]a} N/m"), ("f_M", "@f{0,0.[00]} Hz")]))
         self.plot_pane = pn.pane.Bokeh(self.fig, css_classes=["plot-peaks"], sizing_mode="stretch_width")
         self.paper_pane = pn.pane.HTML(html_table(paper_rows(), "peaks-paper"), css_classes=["table-peaks"],

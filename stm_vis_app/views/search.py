@@ -58,6 +58,7 @@ from stm_vis_app.rubber_inputs import measured_of
 from stm_vis_app.scheduler import MAX_SEARCHES
 from stm_vis_app.search_inputs import MATERIAL_CHOICES, RUBBER_CHOICES, SearchInputs, material_keys
 from stm_vis_app.views.budget import CSS, fmt_hz
+from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 
@@ -395,15 +396,10 @@ class SearchView(View):
         self.rubber_keys = [self.fig.scatter([math.nan], [math.nan], marker=m, size=8, color="#57606a") for m in RUBBER_MARKERS]
         self.rubber_items = [LegendItem(label=f"rubber {i + 1}", renderers=[r], visible=False)
                              for i, r in enumerate(self.rubber_keys)]
-        for legend in (Legend(items=status_items), Legend(items=mark_items),
-                       Legend(items=self.rubber_items, name="search-rubber-legend", ncols=2)):  # 3 names overran a phone's row
-            legend.orientation = "horizontal"
-            legend.label_text_font_size = "9pt"
-            legend.margin = 2
-            legend.padding = 4
-            legend.border_line_alpha = 0
-            legend.click_policy = "none"
-            self.fig.add_layout(legend, "below")
+        # rows placed and spaced as Bokeh places and spaces a legend by default (top_right, 3 px)
+        for legend, ncols in ((Legend(items=status_items), None), (Legend(items=mark_items), None),
+                              (Legend(items=self.rubber_items, name="search-rubber-legend"), 2)):  # 3 names overran a phone's row
+            legend_below(self.fig, legend, ncols=ncols, location="top_right", spacing=3)
         self.fig.toolbar.logo = None
         self.plot_pane = pn.Column(pn.pane.Bokeh(self.fig, sizing_mode="stretch_width"), css_classes=["plot-search"], sizing_mode="stretch_width")
 
