@@ -24,6 +24,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from vis_core import wording
+
 #: Longest text accepted from a user or client, in characters. The longest legitimate text is a
 #: list of 30 per-stage numbers (~400 characters); anything longer is refused unread.
 MAX_TEXT_CHARS = 1024
@@ -74,7 +76,9 @@ def shown(value) -> str:
     if isinstance(value, (bool, np.bool_)):
         return str(bool(value)).lower()
     if isinstance(value, float) or isinstance(value, np.floating):
-        return "NaN" if math.isnan(value) else f"{float(value):g}"
+        # every digit it has, no 'e+09' (1e9 reads 1×10⁹, 123456789 not 1.23457e+08), the minus
+        # as it was typed
+        return wording.exact(float(value)).replace(wording.MINUS, "-")
     if isinstance(value, (list, tuple)) and len(value) > MAX_LIST_ITEMS:
         return f"a list of {len(value)} values"
     try:
@@ -85,10 +89,10 @@ def shown(value) -> str:
 
 
 def fmt(x: float) -> str:
-    """A bound as a person writes it: 1,000,000 rather than 1e+06; 1e-05 and 1e+08 stay short."""
+    """A bound as a person writes it: 1,000,000 rather than 1e+06; 1×10⁻⁵ and 1×10⁸ stay short."""
     if x == 0 or 1e-3 <= abs(x) < 1e7:
         return f"{x:,.10g}"
-    return f"{x:g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+    return wording.exact(x).replace(wording.MINUS, "-")
 
 
 #: Significant digits of a number the app makes rather than a person types: a slider's position

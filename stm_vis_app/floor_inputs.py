@@ -13,6 +13,7 @@ from __future__ import annotations
 import param
 
 import vis_core as vc
+from vis_core.spectrum_file import UniversalFileError
 from stm_vis_app import coerce, limits
 from stm_vis_app.coerce import InputError
 from stm_vis_app.parts import Field, Part
@@ -101,6 +102,11 @@ class FloorInputs(Part):
                 data, quantity=None if file_quantity == "from file" else file_quantity,
                 kind=None if file_kind == "from file" else file_kind, unit=file_unit or None,
                 max_bytes=MAX_FLOOR_FILE_BYTES, source=f"file {name}")
+        except UniversalFileError:  # a measured transfer function, not a floor: say where it goes
+            raise InputError(f"floor file {name!r}", "its content", (
+                "a floor spectrum CSV — it is a universal file (UFF: its first line is -1, then a dataset number), "
+                "not a floor spectrum: a universal file of a measured transmissibility goes to the Measured tab; "
+                "the floor takes a CSV of frequency and PSD or one-third-octave rms")) from None
         except (vc.DataFileError, vc.StackValueError) as exc:
             raise InputError(f"floor file {name!r}", "its content",
                              f"a floor spectrum CSV — {coerce.clip_text(str(exc), 300)}") from None

@@ -18,6 +18,7 @@ from __future__ import annotations
 import param
 
 import vis_core as vc
+from vis_core.spectrum_file import UniversalFileError
 from stm_vis_app import coerce, limits
 from stm_vis_app.floor_inputs import inert
 from stm_vis_app.parts import Field, Part
@@ -98,6 +99,12 @@ class MeasuredInputs(Part):
         try:
             m = vc.read_transmissibility(bytes(data), file_format=file_format, max_bytes=limits.MAX_UPLOAD_BYTES,
                                          source=f"file {name}")
+        except UniversalFileError as exc:  # a universal file in the CSV input: say where it goes
+            form = "a binary" if exc.binary else "a"
+            self.refuse(f"File {name!r} is {form} universal file (UFF: its first line is -1, then a dataset number), "
+                        "not a CSV table: load it with the “universal file (dataset 58)” input below the CSV one. "
+                        "The previous measurement is kept.")
+            return False
         except (vc.DataFileError, vc.StackValueError) as exc:
             self.refuse(f"File {name!r} could not be used as {kind}: "
                         f"{coerce.clip_text(str(exc), 300).rstrip('.')}. The previous measurement is kept.")

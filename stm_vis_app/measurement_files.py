@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vis_core import DataFileError
+from vis_core.spectrum_file import universal_file_form
+from vis_core.wording import count
 
 from stm_vis_app import limits
 
@@ -64,6 +66,11 @@ def _decode(data) -> str:
     raw = bytes(data)
     if not raw.strip():
         raise DataFileError("the file is empty: no data rows")
+    form = universal_file_form(raw)
+    if form is not None:  # a measured transfer function: it belongs to the Measured tab
+        raise DataFileError(f"this is a universal file (UFF, {'binary dataset 58b' if form == 'binary' else 'text'}), "
+                            "not a CSV of two columns: a universal file holds a measured transmissibility, which the "
+                            "Measured tab's “universal file (dataset 58)” input reads; this input takes a CSV table")
     if b"\x00" in raw:
         raise DataFileError("binary content (NUL byte): expected a text CSV file", line=raw.count(b"\n", 0, raw.find(b"\x00")) + 1)
     try:
@@ -160,7 +167,7 @@ def read_load_deflection(data, *, force_unit=None, deflection_unit=None) -> TwoC
     t = read_two_columns(data, columns=(("force", FORCE_UNITS), ("deflection", LENGTH_UNITS)),
                          units=(force_unit, deflection_unit))
     if t.x.size < 3:
-        raise DataFileError(f"only {t.x.size} load–deflection pairs: a fit with an uncertainty needs at least 3")
+        raise DataFileError(f"only {count(t.x.size, 'load–deflection pair')}: a fit with an uncertainty needs at least 3")
     if np.ptp(t.y) == 0:
         raise DataFileError("every deflection is the same: nothing to fit", column=t.names[1])
     return t
@@ -171,7 +178,7 @@ def read_ringdown(data, *, time_unit=None, displacement_unit=None) -> TwoColumns
     t = read_two_columns(data, columns=(("time", TIME_UNITS), ("displacement", ANY_UNITS)),
                          units=(time_unit, displacement_unit))
     if t.x.size < 16:
-        raise DataFileError(f"only {t.x.size} samples: a ring-down needs at least 16")
+        raise DataFileError(f"only {count(t.x.size, 'sample')}: a ring-down needs at least 16")
     bad = np.nonzero(np.diff(t.x) <= 0)[0]
     if bad.size:
         raise DataFileError(f"times must increase strictly (sample {bad[0] + 2} is not later than sample {bad[0] + 1})",

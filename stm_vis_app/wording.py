@@ -11,36 +11,14 @@ from __future__ import annotations
 
 import math
 
-MINUS = "\u2212"
-
-
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
-
-
-def _written(text: str) -> str:
-    """Python's '3e+04' / '1.2e-05' as a person writes them: 30000, 1.2×10⁻⁵ (a real minus sign)."""
-    if "e" in text and text.lstrip("-").replace(".", "").replace("e", "").replace("+", "").replace("-", "").isdigit():
-        mantissa, exp = text.split("e")
-        e = int(exp)
-        if 0 <= e < 7:  # a whole number too long for the digits asked: write it out (3e+04 -> 30000)
-            text = f"{float(text):.0f}"
-        else:
-            text = f"{mantissa}×10{str(e).translate(_SUPERSCRIPT)}"
-    return text.replace("-", MINUS)
-
-
-def number(x: float, digits: int = 3) -> str:
-    """``x`` to ``digits`` significant digits, with a real minus sign and no 'e+04'."""
-    if not math.isfinite(x):
-        return "—"
-    return _written(f"{x:.{digits}g}")
+from vis_core.wording import MINUS, written, count, exact, number  # noqa: F401 - the one number rule, re-exported
 
 
 def plain(x: float) -> str:
-    """``x`` as Python's shortest ``:g`` (6 digits), its exponent written ×10ⁿ (1e+06 -> 1×10⁶)."""
+    """``x`` as Python's shortest ``:g`` (6 digits), its exponent written ×10ⁿ (1e+07 -> 1×10⁷)."""
     if not math.isfinite(x):
         return "—"
-    return _written(f"{x:g}")
+    return written(f"{x:g}")
 
 
 def hz(x: float, digits: int = 3) -> str:

@@ -33,6 +33,7 @@ from .errors import StackValueError
 from .modes import natural_frequencies
 from .stack import Stack
 from .transmissibility import frequency_response
+from .wording import count
 
 
 def rolloff_slope(freq_hz, magnitude_db, band_hz) -> float:
@@ -50,7 +51,7 @@ def rolloff_slope(freq_hz, magnitude_db, band_hz) -> float:
     f = _v.frequencies("freq_hz", freq_hz)
     db = _v.as_float_array("magnitude_db", magnitude_db, ndim=1)
     if db.shape != f.shape:
-        raise StackValueError("magnitude_db", f"{db.size} values", f"one per frequency ({f.size})")
+        raise StackValueError("magnitude_db", count(db.size, "value"), f"one per frequency ({f.size})")
     lo, hi = _band(band_hz)
     sel = (f >= lo) & (f <= hi)
     if sel.sum() < 3:

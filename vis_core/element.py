@@ -31,6 +31,7 @@ import numpy as np
 from . import validation as _v
 from .constants import TWO_PI
 from .errors import StackValueError
+from .wording import exact
 
 #: Standard acceleration of gravity g [m/s²] (CGPM 1901, ISO 80000-3), for static loads W = M g.
 STANDARD_GRAVITY = 9.80665
@@ -47,7 +48,7 @@ def length(name: str, value, *, allow_zero: bool = False) -> float:
     """A length [m]: finite, > 0 (or ≥ 0 with ``allow_zero``) and ≤ MAX_LENGTH_M, or a StackValueError."""
     v = _v.nonnegative_scalar(name, value) if allow_zero else _v.positive_scalar(name, value)
     if v > MAX_LENGTH_M:
-        raise StackValueError(name, value, f"a length {'≥ 0' if allow_zero else '> 0'} and ≤ {MAX_LENGTH_M:g} m")
+        raise StackValueError(name, value, f"a length {'≥ 0' if allow_zero else '> 0'} and ≤ {exact(MAX_LENGTH_M)} m")
     return v
 
 
@@ -55,7 +56,9 @@ def bounded(name: str, value, limit: float, unit: str, *, allow_zero: bool = Fal
     """A positive (or non-negative) finite number ≤ ``limit``, or a StackValueError naming it."""
     v = _v.nonnegative_scalar(name, value) if allow_zero else _v.positive_scalar(name, value)
     if v > limit:
-        raise StackValueError(name, value, f"a value {'≥ 0' if allow_zero else '> 0'} and ≤ {limit:g} {unit}".rstrip())
+        raise StackValueError(
+            name, value, f"a value {'≥ 0' if allow_zero else '> 0'} and ≤ {exact(limit)} {unit}".rstrip()
+        )
     return v
 
 

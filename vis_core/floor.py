@@ -76,6 +76,7 @@ from . import validation as _v
 from ._integration import segment_integrals
 from .constants import TWO_PI
 from .errors import StackValueError
+from .wording import count
 
 #: One-third-octave bandwidth as a fraction of the centre frequency,
 #: B/f_c = 2^(1/6) − 2^(−1/6) = 0.23156 (often rounded to 0.2316).
@@ -297,7 +298,7 @@ def _freq_and_values(freq_hz, values, values_name: str):
     f = _v.frequencies("freq_hz", freq_hz)
     x = _v.as_float_array(values_name, values, ndim=1)
     if x.shape != f.shape:
-        raise StackValueError(values_name, f"{x.size} values", f"one value per frequency ({f.size})")
+        raise StackValueError(values_name, count(x.size, "value"), f"one value per frequency ({f.size})")
     return f, x
 
 
@@ -446,7 +447,7 @@ class FloorSpectrum:
         if np.any(f <= 0) or np.any(np.diff(f) <= 0):
             raise StackValueError("freq_hz", self.freq_hz, "frequencies > 0 in strictly increasing order")
         if s.shape != f.shape:
-            raise StackValueError("displacement_psd", f"{s.size} values", f"one value per frequency ({f.size})")
+            raise StackValueError("displacement_psd", count(s.size, "value"), f"one value per frequency ({f.size})")
         if np.any(s < 0):
             raise StackValueError("displacement_psd", self.displacement_psd, "values ≥ 0 [m²/Hz]")
         for name, arr in (("freq_hz", f), ("displacement_psd", s)):

@@ -65,6 +65,7 @@ from .spectrum_file import (
 )
 from .stack import Stack
 from .transmissibility import _check_stack, frequency_response
+from .wording import count
 
 #: Coherence is capped at 1 − COHERENCE_CAP_GAP when turned into a random error: a
 #: coherence of exactly 1 would claim a point with no error at all and take the whole fit.
@@ -128,24 +129,24 @@ class MeasuredTransmissibility:
         _v.check_grid_size("freq_hz", f.size)
         mag = _v.as_float_array("magnitude", self.magnitude, ndim=1)
         if mag.shape != f.shape:
-            raise StackValueError("magnitude", f"{mag.size} values", f"one value per frequency ({f.size})")
+            raise StackValueError("magnitude", count(mag.size, "value"), f"one value per frequency ({f.size})")
         if np.any(mag <= 0):
             raise StackValueError("magnitude", self.magnitude, "values > 0 (a linear |X/Y0|)")
         phase = np.asarray(self.phase_deg, dtype=float)
         if phase.shape != f.shape:
-            raise StackValueError("phase_deg", f"{phase.size} values", f"one value per frequency ({f.size})")
+            raise StackValueError("phase_deg", count(phase.size, "value"), f"one value per frequency ({f.size})")
         if self.has_phase and not np.all(np.isfinite(phase)):
             raise StackValueError("phase_deg", self.phase_deg, "finite numbers [deg]")
         coh = _v.as_float_array("coherence", self.coherence, ndim=1)
         if coh.shape != f.shape:
-            raise StackValueError("coherence", f"{coh.size} values", f"one value per frequency ({f.size})")
+            raise StackValueError("coherence", count(coh.size, "value"), f"one value per frequency ({f.size})")
         if np.any(coh < 0) or np.any(coh > 1):
             raise StackValueError("coherence", self.coherence, "values within 0–1 (magnitude-squared coherence)")
         if self.averages is not None:
             _v.as_positive_int("averages", self.averages, maximum=MAX_AVERAGES)
         lines = np.zeros(f.size, dtype=int) if self.lines is None else np.asarray(self.lines, dtype=int)
         if lines.shape != f.shape:
-            raise StackValueError("lines", f"{lines.size} values", f"one line number per frequency ({f.size})")
+            raise StackValueError("lines", count(lines.size, "value"), f"one line number per frequency ({f.size})")
         for name, arr in (
             ("freq_hz", f),
             ("magnitude", mag),
@@ -184,7 +185,7 @@ class MeasuredTransmissibility:
         if magnitude_db is not None:
             db = _v.as_float_array("magnitude_db", magnitude_db, ndim=1)
             if db.shape != f.shape:
-                raise StackValueError("magnitude_db", f"{db.size} values", f"one value per frequency ({f.size})")
+                raise StackValueError("magnitude_db", count(db.size, "value"), f"one value per frequency ({f.size})")
             with np.errstate(under="ignore", over="ignore"):
                 mag = 10.0 ** (db / 20.0)
             if not np.all((mag > 0) & np.isfinite(mag)):
@@ -520,7 +521,7 @@ def read_transmissibility_uff(
         raise StackValueError("max_bytes", max_bytes, "an integer ≥ 1 [bytes]")
     if index is not None and (isinstance(index, bool) or not isinstance(index, (int, np.integer)) or index < 0):
         raise StackValueError("index", index, "None or an integer ≥ 0 (which dataset 58 of type 4 or 5)")
-    text = _decode(data, max_bytes)
+    text = _decode(data, max_bytes, universal=True)
     import pyuff  # imported here: only UFF reading needs it
 
     starts = _uff_block_lines(text)
@@ -613,7 +614,7 @@ def read_transmissibility_uff(
         cf, cv, c_lines = cf[ck], cv[ck].real, c_lines[ck]
         if cf.shape != f.shape or not np.allclose(cf, f, rtol=1e-6, atol=0):
             raise DataFileError(
-                f"the coherence dataset has {cf.size} lines at other frequencies than the transfer function's {f.size}",
+                f"the coherence dataset has {count(cf.size, 'line')} at other frequencies than the transfer function's {f.size}",
                 line=c_start,
             )
         bad = (cv < 0) | (cv > 1)
@@ -648,7 +649,9 @@ def _uff_values(dset: dict, start: int | None, what: str) -> tuple[np.ndarray, n
         raise DataFileError(f"the {what} dataset has no readable values", line=start) from None
     n_header = int(dset.get("num_pts", f.size))
     if f.size < 2 or h.shape != f.shape:
-        raise DataFileError(f"the {what} dataset holds {f.size} values: a measurement needs at least 2", line=start)
+        raise DataFileError(
+            f"the {what} dataset holds {count(f.size, 'value')}: a measurement needs at least 2", line=start
+        )
     if n_header != f.size:
         raise DataFileError(
             f"the {what} dataset says {n_header} points (record 7) but holds {f.size}",

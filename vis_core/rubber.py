@@ -14,6 +14,7 @@ from scipy import optimize, signal, stats
 
 from . import validation as _v
 from .errors import StackValueError
+from .wording import count
 
 
 @dataclass(frozen=True)
@@ -391,11 +392,11 @@ def fit_ringdown(time_s, displacement_m, mass_kg) -> RingdownFit:
     x = _v.as_float_array("displacement_m", displacement_m, ndim=1)
     m = _v.positive_scalar("mass_kg", mass_kg)
     if t.size != x.size:
-        raise StackValueError("displacement_m", f"{x.size} samples", f"as many samples as time_s ({t.size})")
+        raise StackValueError("displacement_m", count(x.size, "sample"), f"as many samples as time_s ({t.size})")
     if t.size < 16:
         raise StackValueError("time_s", time_s, "at least 16 samples of a ring-down")
     if t.size > MAX_RINGDOWN_SAMPLES:
-        raise StackValueError("time_s", f"{t.size} samples", f"at most {MAX_RINGDOWN_SAMPLES} samples")
+        raise StackValueError("time_s", count(t.size, "sample"), f"at most {MAX_RINGDOWN_SAMPLES} samples")
     if np.any(np.diff(t) <= 0):
         raise StackValueError("time_s", time_s, "strictly increasing times")
     scale = float(np.ptp(x))

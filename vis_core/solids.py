@@ -15,6 +15,7 @@ from importlib import resources
 from . import validation as _v
 from ._lazy_mapping import LazyMapping
 from .errors import StackValueError
+from .wording import exact
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,7 @@ class Solid:
 def _bounded(name: str, value, limit: float, unit: str) -> float:
     v = _v.positive_scalar(name, value)
     if v > limit:
-        raise StackValueError(name, value, f"a value > 0 and ≤ {limit:g} {unit}")
+        raise StackValueError(name, value, f"a value > 0 and ≤ {exact(limit)} {unit}")
     return v
 
 

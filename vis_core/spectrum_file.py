@@ -141,7 +141,32 @@ def _inert(text: str) -> str:
     return "".join(ch if (ch.isprintable() or ch == " ") else "\ufffd" for ch in text[:NOTE_MAX_CHARS])
 
 
-def _decode(data, max_bytes: int) -> str:
+class UniversalFileError(DataFileError):
+    """A universal file (UFF) given to a reader of CSV tables; ``binary`` for dataset 58b."""
+
+    def __init__(self, binary: bool):
+        self.binary = binary
+        form = "binary dataset 58b" if binary else "text"
+        super().__init__(
+            f"this is a universal file (UFF, {form}: its first line is -1, then a dataset number), not a CSV "
+            f"table of columns; a universal file of a measured transfer function is read by "
+            f"read_transmissibility_uff"
+        )
+
+
+def universal_file_form(raw: bytes) -> str | None:
+    """'text' or 'binary' when ``raw`` starts like a universal file (a first non-blank line ``-1``,
+    then a dataset number: 58, or 58b for the binary form), None otherwise."""
+    lines = [ln.strip() for ln in raw[:512].splitlines() if ln.strip()]
+    if len(lines) < 2 or lines[0] != b"-1":
+        return None
+    return "binary" if lines[1].split()[:1] == [b"58b"] or b"\x00" in raw[:4096] else "text"
+
+
+def _decode(data, max_bytes: int, *, universal: bool = False) -> str:
+    """The file's text, refused when it is too large, empty or not text. ``universal``: the caller
+    reads universal files (a binary one is refused for being binary, with what to do); otherwise
+    a universal file is refused for not being a CSV table, saying what it is."""
     if isinstance(data, str):
         try:
             raw = data.encode("utf-8")
@@ -155,6 +180,15 @@ def _decode(data, max_bytes: int) -> str:
         raise DataFileError(f"file too large: {len(raw)} bytes, the limit is {max_bytes} bytes")
     if not raw.strip():
         raise DataFileError("the file is empty: no data rows")
+    form = universal_file_form(raw)
+    if form is not None and not universal:
+        raise UniversalFileError(binary=form == "binary")
+    if form == "binary":
+        raise DataFileError(
+            "this universal file is binary (dataset 58b); the reader takes the text (ASCII) form of "
+            "dataset 58: save or export the measurement as ASCII universal file",
+            line=1,
+        )
     nul = raw.find(b"\x00")
     if nul >= 0:
         line = raw.count(b"\n", 0, nul) + 1

@@ -23,6 +23,7 @@ from .constants import (  # noqa: F401
     MAX_STIFFNESS_N_PER_M,
 )
 from .errors import GridTooLargeError, StackValueError
+from .wording import exact
 
 
 def as_positive_int(name: str, value, *, maximum: int | None = None) -> int:
@@ -126,7 +127,7 @@ def finite_scalar(name: str, value) -> float:
 
 def at_most(name: str, arr: np.ndarray, limit: float, value, unit: str, lower: str = "> 0") -> np.ndarray:
     if np.any(arr > limit):
-        raise StackValueError(name, value, f"values {lower} and ≤ {limit:g} {unit}".rstrip())
+        raise StackValueError(name, value, f"values {lower} and ≤ {exact(limit)} {unit}".rstrip())
     return arr
 
 

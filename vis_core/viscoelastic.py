@@ -29,6 +29,7 @@ import numpy as np
 from . import validation as _v
 from .constants import TWO_PI
 from .errors import StackValueError
+from .wording import count
 
 #: Moduli accepted [Pa]: from a very soft gel to a metal.
 MAX_MODULUS_PA = 1e12
@@ -154,7 +155,7 @@ class TabulatedModulus(ComplexModulus):
         eta = _v.nonnegative_array("loss_factor", self.loss_factor)
         for name, arr in (("storage_pa", e), ("loss_factor", eta)):
             if arr.shape != f.shape:
-                raise StackValueError(name, f"{arr.size} values", f"one value per frequency ({f.size})")
+                raise StackValueError(name, count(arr.size, "value"), f"one value per frequency ({f.size})")
         _v.at_most("storage_pa", e, MAX_MODULUS_PA, self.storage_pa, "Pa")
         _v.at_most("loss_factor", eta, _v.MAX_LOSS_FACTOR, self.loss_factor, "", "≥ 0")
         for name, arr in (("freq_hz", f), ("storage_pa", e), ("loss_factor", eta)):

@@ -45,6 +45,7 @@ CSS = """
 .ftt th, .ftt td { text-align: left; padding: 3px 8px; border-bottom: 1px solid #eaeef2; vertical-align: top; }
 .ftt th { color: #57606a; font-weight: 600; font-size: 12px; }
 .ftt .num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+.ftt .num .hint { font-size: 11px; color: #57606a; white-space: normal; font-variant-numeric: normal; }
 .ftt .note { color: #57606a; font-size: 11.5px; }
 .ftt .pass { color: #1a7f37; font-weight: 700; } .ftt .fail { color: #cf222e; font-weight: 700; }
 .verdict { display: flex; gap: 14px; align-items: stretch; flex-wrap: wrap; }
@@ -81,6 +82,29 @@ def fmt_hz(x: float) -> str:
     if x == 0 or x == math.inf:
         return wording.head_f0_needed(x)
     return wording.hz(x)
+
+
+def _values(values, unit: str) -> str:
+    """One value when every stage has it ('81200 N/m'), else each stage's, base first."""
+    values = [float(v) for v in values]
+    if all(v == values[0] for v in values):
+        return f"{wording.plain(values[0])} {unit}".rstrip()
+    return f"{', '.join(wording.plain(v) for v in values)} {unit} (base first)".rstrip()
+
+
+def design_line(st: vc.Stack) -> str:
+    """The design the verdict is about, written as the rest of the page writes numbers
+    (81200 N/m, not 8.12e+04 N/m); a per-stage design gives every stage's values that differ."""
+    if st.is_uniform:
+        return (f"n = {st.n}, total mass {wording.plain(st.total_mass)} kg, K = {wording.plain(st.stiffnesses[0])} N/m, "
+                f"C = {wording.plain(st.dampings[0])} N·s/m, η = {wording.plain(st.loss_factors[0])}")
+    return (f"n = {st.n} (per stage), masses {_values(st.masses, 'kg')}, K = {_values(st.stiffnesses, 'N/m')}, "
+            f"C = {_values(st.dampings, 'N·s/m')}, η = {_values(st.loss_factors, '')}")
+
+
+def dominant_text(fd: float) -> str:
+    """The word on the dotted line of the budget's plots: where most of the gap noise is."""
+    return f"most gap noise at {fmt_hz(fd)}" if np.isfinite(fd) and fd > 0 else ""
 
 
 def cards_html(cards) -> str:
@@ -368,6 +392,14 @@ class BudgetView(View):
         self.dominant_spectra_span = Span(location=1.0, dimension="height", line_color="#57606a", line_dash="dotted",
                                           line_width=1.4)
         self.spectra.add_layout(self.dominant_spectra_span)
+        # the dotted line's word, along it from the bottom (the same on both plots): at the dominant
+        # frequency the curves peak, so the plots' lower edge is where the word covers none of them
+        self.dominant_labels = [Label(x=1.0, y=1.0, text="", text_color="#57606a", text_font_size="8pt", angle=math.pi / 2,
+                                      text_align="left", text_baseline="bottom", x_offset=-2, y_offset=4,
+                                      background_fill_color="white", background_fill_alpha=0.8,
+                                      name=f"budget-dominant-label-{i}") for i in range(2)]
+        self.spectra.add_layout(self.dominant_labels[0])
+        self.cumulative.add_layout(self.dominant_labels[1])
         self.cumulative.add_tools(HoverTool(renderers=[cum], mode="vline",
                                             tooltips=[("f", "@f{0,0.[00]} Hz"), ("gap rms", "@pm{0.000} pm")]))
         for fig in (self.spectra, self.cumulative):
@@ -400,6 +432,9 @@ class BudgetView(View):
         fd = b.dominant_frequency_hz
         self.dominant_span.location = fd
         self.dominant_spectra_span.location = fd
+        shown = bool(np.isfinite(fd) and fd > 0)
+        for lab, bottom in zip(self.dominant_labels, (self.spectra.y_range.start, self.cumulative.y_range.start)):
+            lab.update(x=float(fd) if shown else 1.0, y=float(bottom), text=dominant_text(fd), visible=shown)
         self._render_verdict(r)
         self._render_fig6(r)
 
@@ -410,10 +445,7 @@ class BudgetView(View):
         word = "PASSES" if ok else "FAILS"
         cls = "pass" if ok else "fail"
         st = inp.stack
-        design = (f"n = {st.n}, total mass {st.total_mass:.3g} kg, K = {st.stiffnesses[0]:.4g} N/m, "
-                  f"C = {st.dampings[0]:.3g} N·s/m, η = {st.loss_factors[0]:.3g}" if st.is_uniform else
-                  f"n = {st.n} (per stage), masses {', '.join(f'{m:g}' for m in st.masses)} kg, "
-                  f"K = {st.stiffnesses[0]:.4g} N/m, C = {st.dampings[0]:.3g} N·s/m")
+        design = design_line(st)
         card_html = cards_html(verdict_cards(r))
         warn = f"<div class='note'>⚠ {esc(note)}</div>" if note else ""
         self.verdict.object = (

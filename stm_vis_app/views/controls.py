@@ -20,7 +20,7 @@ import panel as pn
 from bokeh.models import CustomJSTickFormatter
 
 import vis_core as vc
-from stm_vis_app import a11y, scheduler
+from stm_vis_app import a11y, scheduler, wording
 from stm_vis_app import help as helptext
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, refused_field
 from stm_vis_app.coerce import READABLE_DIGITS, entry_text, round_sig
@@ -29,10 +29,34 @@ from stm_vis_app.design import N_MAX, TABLE_COLUMNS
 from stm_vis_app.safety import safe
 from stm_vis_app.views.registry import View, register_view
 
-_LOG_FORMAT_JS = """
-    const v = Math.pow(10, tick);
-    if (v >= 1e4 || v < 1e-2) { return v.toExponential(2).replace('e+', 'e'); }
-    return String(Number(v.toPrecision(3)));
+#: A number as the page writes it (vis_core.wording.number, 3 digits): 81200, 0.0108, 1.2×10⁻⁵.
+_READABLE_JS = """
+    function readable(v) {
+        if (!isFinite(v)) { return '—'; }
+        const sup = (e) => String(e).split('').map((c) => '⁻⁰¹²³⁴⁵⁶⁷⁸⁹'['-0123456789'.indexOf(c)]).join('');
+        const parts = v.toExponential(2).split('e');
+        const e = parseInt(parts[1]);
+        let text;
+        if (e < -4 || e >= 3) {  // where Python's '.3g' writes an exponent
+            text = (e >= 0 && Math.abs(v) < 1e7) ? String(Math.round(Number(v.toPrecision(3))))
+                : String(Number(parts[0])) + '×10' + sup(e);
+        } else {
+            text = String(Number(v.toPrecision(3)));
+        }
+        return text.replace('-', '\u2212');
+    }
+"""
+#: A log slider's label: the value its position submits (slider_to_value), written as the page
+#: writes numbers; at ``at`` (the design's own position, given only when the design holds a value
+#: no position submits, e.g. a typed 81234) the design's value ``text`` itself.
+_LOG_FORMAT_JS = _READABLE_JS + """
+    if (typeof at !== 'undefined' && Math.abs(tick - at) < 1e-9) { return text; }
+    return readable(Math.pow(10, tick));
+"""
+#: The loss factor's linear slider: its 0.01 steps, or the design's ``text`` at ``at`` (0.123).
+_LINEAR_FORMAT_JS = """
+    if (typeof at !== 'undefined' && Math.abs(tick - at) < 1e-9) { return text; }
+    return String(Number(tick.toFixed(2)));
 """
 
 
@@ -43,9 +67,15 @@ DISABLED_SLIDER_CSS = """
 """
 
 
-def log_format() -> CustomJSTickFormatter:
-    """Slider label showing 10**value. A new model per widget: a Bokeh model belongs to one document."""
-    return CustomJSTickFormatter(code=_LOG_FORMAT_JS)
+def log_format(at: float | None = None, text: str = "") -> CustomJSTickFormatter:
+    """Slider label showing 10**value (``text`` at the position ``at``). A new model per widget: a
+    Bokeh model belongs to one document."""
+    return CustomJSTickFormatter(code=_LOG_FORMAT_JS, args={} if at is None else {"at": at, "text": text})
+
+
+def linear_format(at: float | None = None, text: str = "") -> CustomJSTickFormatter:
+    """The loss factor slider's label (``text`` at the position ``at``)."""
+    return CustomJSTickFormatter(code=_LINEAR_FORMAT_JS, args={} if at is None else {"at": at, "text": text})
 
 
 def text_format(text: str) -> CustomJSTickFormatter:
@@ -193,7 +223,7 @@ class ControlsView(View):
         self.c_entry = number_entry(d.damping, **a11y.hidden_label("C [N·s/m] (typed)"), css_classes=["ctl-c-entry"], **entry)
         # A format of its own: a served slider cannot go back from a formatter to None.
         self.eta = w.FloatSlider(label="loss factor η", start=ETA_RANGE[0], end=ETA_RANGE[1], step=0.01,
-                                 value=min(d.loss_factor, ETA_RANGE[1]), format="0[.]00", css_classes=["ctl-eta"],
+                                 value=min(d.loss_factor, ETA_RANGE[1]), format=linear_format(), css_classes=["ctl-eta"],
                                  **slider)
         self.eta_entry = number_entry(d.loss_factor, **a11y.hidden_label("loss factor η (typed)"), css_classes=["ctl-eta-entry"], **entry)
         lo, hi = v.freq_range
@@ -247,6 +277,10 @@ class ControlsView(View):
                  "per stage": (f"{sl.name.replace(' per stage', '')} (per stage)", text_format("in the table below")),
                  "zero": (f"{sl.name} (undamped)", text_format("0; the slider starts at 0.01"))}
             for sl in (self.mass, self.k, self.c, self.eta)}
+        #: Per design slider: its design field, the range its handle covers, position <-> value.
+        self._design_sliders = {
+            self.mass: ("mass", MASS_EXP, True), self.k: ("stiffness", K_EXP, True),
+            self.c: ("damping", C_EXP, True), self.eta: ("loss_factor", ETA_RANGE, False)}
         self._label_kind: dict = {}
         for widget, key in ((self.preset, "preset"), (self.mode, "mode"), (self.stages, "stages"),
                             (self.compare, "compare"), (self.compare_n, "compare_n"), (self.pin, "pin"),
@@ -337,6 +371,8 @@ class ControlsView(View):
         options = self._stage_options(d.n)
         if options != self.stages.options:
             self.stages.options = options
+        for slider in (self.mass, self.k, self.c, self.eta):  # before the bindings: a label's new
+            self._label(slider, per_stage)  # format must reach the browser before the value it labels
         for bnd in self.bindings:
             bnd.sync()
         if self._about_for != d.preset:
@@ -345,17 +381,6 @@ class ControlsView(View):
         for widget in (self.mass, self.mass_entry, self.k, self.k_entry, self.c, self.c_entry, self.eta, self.eta_entry):
             if widget.disabled != per_stage:
                 widget.disabled = per_stage
-        for slider in (self.mass, self.k, self.c, self.eta):
-            if per_stage:  # the slider would show stage 1's value: say where the values are instead
-                kind = "per stage"
-            elif slider is self.c and d.damping == 0:  # the slider's left end is 0.01: say it is 0
-                kind = "zero"
-            else:
-                kind = "value"
-            if self._label_kind.get(slider) != kind:
-                self._label_kind[slider] = kind
-                title, format_ = self._titles[slider][kind]
-                slider.param.update(format=format_, name=title)  # the format first: the title redraws with it
         if self.undo.disabled != (not d.can_undo):
             self.undo.disabled = not d.can_undo
         if self.clear_k.disabled != (v.k_selected is None):
@@ -363,6 +388,58 @@ class ControlsView(View):
         if self.clear_pins.disabled != (not st.pins.pinned):
             self.clear_pins.disabled = not st.pins.pinned
         self._sync_table()
+
+    def _label(self, slider, per_stage: bool) -> None:
+        """The slider's label says the design's value, and its handle sits on it.
+
+        A log slider's position submits 3 digits (slider_to_value); the design can hold any value
+        (a fit's 81200 after 81000, a typed 81234, 0.005 below the slider's end). The label shows
+        the value the handle's position submits where that is the design's value, else the design's
+        value itself at the handle's position (``at``), or in words (per stage, C = 0, past an end).
+        Whenever the handle's position does not submit the design's value, the handle is moved to
+        the design's exact position (a drag's own position submits the design's value: never
+        moved under the user's pointer); moving it also redraws the label (Bokeh redraws a
+        slider's title when its value, title or show_value changes, not its format alone).
+        """
+        name, (lo, hi), log = self._design_sliders[slider]
+        value = float(getattr(self.state.design, name))
+        at = (math.log10(value) if value > 0 else -math.inf) if log else value
+        text = wording.exact(value)
+        if per_stage:  # the slider would show stage 1's value: say where the values are instead
+            kind = ("per stage",)
+        elif slider is self.c and value == 0:  # the slider's left end is 0.01: say it is 0
+            kind = ("zero",)
+        elif not lo - 1e-12 <= at <= hi + 1e-12:  # the handle stays at its end: the label says the value
+            kind = ("outside", text)
+        elif (wording.number(10.0 ** at, SLIDER_DIGITS) if log else f"{float(f'{at:.2f}'):g}") == text:
+            kind = ("value",)  # the position's own label is the design's value
+        else:
+            kind = ("exact", at, text)
+        changed = self._label_kind.get(slider) != kind
+        if changed:
+            self._label_kind[slider] = kind
+            base = self._titles[slider]["value"][0]
+            if kind[0] == "outside":  # the value in the title (a title redraws; a format alone does not)
+                end = 10.0 ** (lo if at < lo else hi) if log else (lo if at < lo else hi)
+                title, format_ = (f"{base} = {text}",
+                                  text_format(f"{'below' if at < lo else 'above'} the slider's {wording.number(end)}"))
+            elif kind[0] in ("value", "exact"):
+                make = log_format if log else linear_format
+                title, format_ = base, make(*kind[1:])
+            else:
+                title, format_ = self._titles[slider][kind[0]]
+            # the format first: the title redraws with it
+            slider.param.update(format=format_, name=title)
+        if kind[0] not in ("value", "exact") or slider.value == at:
+            return
+        submits = slider_to_value(slider.value) if log else slider.value
+        if changed or submits != value:
+            binding = next(b for b in self.bindings if b.widget is slider)
+            binding.syncing = True  # the design's own value: nothing to submit
+            try:
+                slider.value = at
+            finally:
+                binding.syncing = False
 
     def _sync_table(self, force: bool = False) -> None:
         d = self.state.design

@@ -20,7 +20,7 @@ from bokeh.models import ColumnDataSource, Span
 from bokeh.plotting import figure
 
 import vis_core as vc
-from stm_vis_app import a11y, coerce
+from stm_vis_app import a11y, coerce, wording
 from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.compat import on_click
 from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
@@ -222,11 +222,7 @@ class MeasuredView(View):
                         f"{verdict}</td></tr>")
         else:
             rows.append(f"<tr><td>damping model</td><td class='num'>{fit.damping_model} (as chosen)</td></tr>")
-        chi2 = (num(fit.reduced_chi_square) if np.isfinite(fit.reduced_chi_square)
-                else "not known (the file gives no number of averages)")
-        rows.append(f"<tr><td>residual: rms of the normalised residual; reduced χ²</td><td class='num'>"
-                    f"{num(float(np.sqrt(np.mean(fit.normalised_residual ** 2))))}; {chi2} "
-                    f"({fit.n_points} points, {fit.dof} dof)</td></tr>")
+        rows += residual_rows(fit)
         miss_db = float(np.sqrt(np.mean(np.asarray(fit.residual_db, dtype=float) ** 2)))
         warn = ""
         if miss_db > MISFIT_DB:
@@ -278,3 +274,22 @@ class MeasuredView(View):
 
 register_tab(Tab("measured", "Measured transmissibility", order=60, parts=(MeasuredInputs,),
                  layout=lambda views, session: views["measured"].panel()))
+
+
+def residual_rows(fit) -> list[str]:
+    """The fit's residual as two table rows, each number with what it means (a phone shows the
+    meaning under the number): the normalised residual's rms and the reduced χ²."""
+    hint = "<div class='hint'>{}</div>"  # small, grey, wrapping (budget.CSS)
+    rms = float(np.sqrt(np.mean(np.asarray(fit.normalised_residual, dtype=float) ** 2)))
+    rows = [f"<tr><td>normalised residual (rms)</td><td class='num'>{rms:.2f}" + hint.format(
+        "residual ÷ each point's error (the coherence's weights scaled to the fit's scatter): about 1 by "
+        "construction") + "</td></tr>"]
+    points = f"{wording.count(fit.n_points, 'point')}, {wording.count(fit.dof, 'degree')} of freedom"
+    if np.isfinite(fit.reduced_chi_square):
+        chi2 = num(fit.reduced_chi_square) + hint.format(
+            f"residual² ÷ the noise² the file's number of averages predicts: 1 when the model fits to within "
+            f"that noise ({points})")
+    else:
+        chi2 = "not known" + hint.format(f"the file gives no number of averages ({points})")
+    rows.append(f"<tr><td>reduced χ²</td><td class='num'>{chi2}</td></tr>")
+    return rows

@@ -379,7 +379,9 @@ class SearchView(View):
         status_items = [LegendItem(label=g, renderers=[r]) for g, r in zip(("passes", "fails", "too heavy"), status_keys)]
         self.req_item = LegendItem(label="requirement", renderers=[req])
         # two short rows, so that a row fits the plot's width on a 1024 px screen
-        mark_items = [LegendItem(label="lightest passing", renderers=[best]), self.req_item]
+        # the star's entry only while a design passes (with none it named a star that is not there)
+        self.best_item = LegendItem(label="lightest passing", renderers=[best], visible=False)
+        mark_items = [self.best_item, self.req_item]
         self.rubber_keys = [self.fig.scatter([math.nan], [math.nan], marker=m, size=8, color="#57606a") for m in RUBBER_MARKERS]
         self.rubber_items = [LegendItem(label=f"rubber {i + 1}", renderers=[r], visible=False)
                              for i, r in enumerate(self.rubber_keys)]
@@ -567,8 +569,9 @@ class SearchView(View):
                 self.best_label.update(x=bx, y=mass, visible=True, text=best_label_text(result),
                                        text_align=align, x_offset=dx, y_offset=dy)
             else:
-                self.best_src.data = dict(x=[math.nan], mass=[math.nan])  # the legend's star still shows
+                self.best_src.data = dict(x=[math.nan], mass=[math.nan])
                 self.best_label.visible = False
+            self.best_item.visible = result.best_index is not None
             self.load_best.disabled = result.best_index is None
             self.run_button.disabled = False
             self.progress.param.update(value=100, visible=False)

@@ -258,7 +258,7 @@ def test_a_search_of_something_that_is_gone_says_so(tab):
     (0, ("stiffness_n_per_m",), "abc", "stiffness of item 1 (viton 1) cannot be 'abc': it takes a number, in N/m."),
     (0, ("stiffness_n_per_m",), "-5", "stiffness of item 1 (viton 1) cannot be -5: it takes a number > 0, in N/m."),
     (0, ("stiffness_n_per_m",), "1e300",
-     "stiffness of item 1 (viton 1) cannot be 1e+300: it takes values > 0 and ≤ 1e+12 N/m."),
+     "stiffness of item 1 (viton 1) cannot be 1×10³⁰⁰: it takes values > 0 and ≤ 1×10¹² N/m."),
     (0, ("stiffness_n_per_m",), "1e999", "stiffness of item 1 (viton 1) cannot be '1e999': it takes a finite number, in N/m."),
     (0, ("stiffness_n_per_m",), "x" * 5000, "stiffness of item 1 (viton 1) cannot be a text of 5000 characters"),
     (0, ("damping_ns_per_m",), "-1", "damping of item 1 (viton 1) cannot be -1: it takes a number ≥ 0, in N·s/m."),

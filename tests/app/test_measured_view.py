@@ -61,7 +61,8 @@ def test_upload_overlays_the_measurement_and_fits_the_known_rubber(tab, measured
     for rec in fit.to_records():  # as a person writes them: 60300, not 6.03e+04; a real minus sign
         assert f"{wording.number(rec['value'], 4)} ± {wording.number(rec['stderr'], 2)}" in table
     assert "e+" not in table and "e-" not in table and "nan" not in table, table
-    assert "not known (the file gives no number of averages)" in table  # this file has none: χ² cannot be told
+    assert "reduced χ²</td><td class='num'>not known" in table  # this file has none: χ² cannot be told
+    assert f"the file gives no number of averages ({fit.n_points} points, {fit.dof} degrees of freedom)" in table
     assert "measured-misfit" not in table  # the design is the stack measured: no word against the fit
 
 

@@ -99,7 +99,7 @@ def test_per_stage_sliders_are_disabled_and_say_where_the_values_are(page):
         assert slider.name.endswith(" (per stage)") and "in the table below" in slider.format.code
     assert st.design.submit(mode="uniform")
     assert not c.mass.disabled and c.mass.name == "M per stage [kg]" and "Math.pow(10, tick)" in c.mass.format.code
-    assert c.eta.name == "loss factor η" and isinstance(c.eta.format, str)  # a served slider refuses None again
+    assert c.eta.name == "loss factor η" and "tick.toFixed(2)" in c.eta.format.code  # a served slider refuses None again
 
 
 def test_zero_damping_label_says_zero(page):

@@ -133,7 +133,7 @@ def test_version_1_files_still_load():
         ('{"format": "stm-vis design", "parameters": {"K": 1}}', "unknown parameters: K"),
         ('{"format": "stm-vis design", "parameters": {"stiffness": -3}}', "K (stiffness) cannot be -3"),
         ('{"format": "stm-vis design", "parameters": {"masses": [1, "x"], "mode": "per stage"}}', "M per stage (value 2) cannot be 'x'"),
-        ('{"format": "stm-vis design", "version": 2, "floor": {"head_q": "1e9"}}', "head Q cannot be 1e+09"),
+        ('{"format": "stm-vis design", "version": 2, "floor": {"head_q": "1e9"}}', "head Q cannot be 1×10⁹"),
         ('{"format": "stm-vis design", "version": 2, "view": {"nope": 1}}', "view.nope"),
     ],
 )

@@ -50,6 +50,7 @@ def search(page):
 
 
 def test_search_points_and_lightest_passing(search):
+    assert not search.best_item.visible  # no search yet: no star, no legend entry for it
     assert search.run()
     d = search.src.data
     assert len(d["mass"]) == 8 * 60  # default limits: 1..8 stages × 60 plate masses
@@ -58,7 +59,7 @@ def test_search_points_and_lightest_passing(search):
     assert passing.any() and (status == "fails").any()
     lightest = mass[passing].min()  # independent of best_index: scan of what is plotted
     assert search.best_src.data["mass"] == [pytest.approx(lightest, rel=1e-12)]
-    assert not search.load_best.disabled
+    assert not search.load_best.disabled and search.best_item.visible
     # every passing point meets 120 dB at and above 800 Hz: check one with vis_core's Bode.
     r = search.result
     st = r.stack(r.best_index)
@@ -486,6 +487,7 @@ def test_search_shows_the_rubber_it_will_use_and_the_closest_design(search):
     assert s.inputs_part.submit(rubber=RUBBER_PAPER, requirement="gap noise", n_plate_masses=12)
     s.run()
     assert s.result.best_index is None and "Closest within the mass limit" in s.summary.object
+    assert not s.best_item.visible  # nothing passes: the legend names no "lightest passing" star
     r = s.result
     best_margin = max(m for m, ok in zip(r.margin_db, r.feasible) if ok)
     assert f"{best_margin:+.1f} dB" in s.summary.object

@@ -55,7 +55,7 @@ def test_zero_damping_is_a_valid_design(state):
         ("stiffness", "", "(empty)"),
         ("stiffness", math.nan, "NaN"),
         ("stiffness", "abc", "'abc'"),
-        ("stiffness", 2e6, "2e+06"),
+        ("stiffness", 2e6, "2000000"),
         ("n", 31, "31"),
         ("n", 6.5, "6.5"),
         ("mass", -0.1, "-0.1"),

@@ -147,7 +147,7 @@ def test_numbers_in_messages_are_written_out():
     from stm_vis_app.coerce import fmt
 
     assert (fmt(1e6), fmt(1e5), fmt(0.0001), fmt(0), fmt(1e-5), fmt(1e8)) == ("1,000,000", "100,000", "0.0001", "0",
-                                                                              "1e-5", "1e8")
+                                                                              "1×10⁻⁵", "1×10⁸")
 
 
 def test_blank_separated_lists_are_accepted():

@@ -67,8 +67,8 @@ def test_per_stage_sliders_say_where_the_values_are_and_look_disabled(dashboard)
         assert look[0] and look[1] < 0.6, f"{c} does not look disabled: {look}"
     dashboard.change(lambda: page.locator(".ctl-mode .bk-btn", has_text="uniform").first.click())
     page.wait_for_timeout(300)
-    back = titles()  # the value again (K's label is its handle's snapped position: not checked here)
-    assert back[0] == "M per stage [kg]: 0.03" and back[1].startswith("K [N/m]: 8.1"), back
+    back = titles()  # the design's values again
+    assert back[0] == "M per stage [kg]: 0.03" and back[1] == "K [N/m]: 81200", back
     assert back[2] == "C [N·s/m]: 3.5" and back[3] == "loss factor η: 0", back
     assert bh.error_text(page) is None, bh.error_text(page)  # going back draws without a failure
 

@@ -176,7 +176,7 @@ def test_chain_boxes_are_readable_text_entries_that_name_what_was_refused(tab):
     before = (tab.status()["revision"], verdict(page))
     for typed, words in (("abc", "cannot be 'abc': it takes a number, in N/m."),
                          ("-5", "cannot be -5: it takes a number > 0, in N/m."),
-                         ("1e300", "cannot be 1e+300: it takes values > 0 and ≤ 1e+12 N/m.")):
+                         ("1e300", "cannot be 1×10³⁰⁰: it takes values > 0 and ≤ 1×10¹² N/m.")):
         # typed key by key, each key is sent: wait for the message about the whole text
         tab.refuse(lambda typed=typed: type_keys(page, box, typed))
         wait_message(page, f"stiffness of item 3 ({label}) {words}")

@@ -162,7 +162,7 @@ def test_stiffness_cap_applies_to_sweeps_too():
     ):
         with pytest.raises(StackValueError) as info:
             call()
-        assert info.value.parameter == "stiffness" and "1e+12" in info.value.valid
+        assert info.value.parameter == "stiffness" and "1×10¹²" in info.value.valid
 
 
 def test_fit_power_law_names_what_is_wrong():
