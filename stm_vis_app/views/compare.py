@@ -38,16 +38,22 @@ CSS = """
 .pc tbody th { color: #57606a; font-weight: 600; text-align: left; }
 .pc tr.sect th { color: #1f3b73; padding-top: 6px; }
 .pc-wrap { overflow-x: auto; }
-@media (max-width: 760px) {  /* a phone: the table scrolls sideways in its box; the row names stay in sight */
-  .pc th, .pc td { padding: 2px 5px; }
-  .pc tbody th, .pc thead th:first-child { position: sticky; left: 0; background: #fff; z-index: 1; }
-  .pc caption { position: sticky; left: 0; white-space: normal; max-width: calc(100vw - 56px); }
-  /* row names wrap (two pins then fit a 390 px screen without scrolling), and a section's title
-     stays in the visible part of a table that scrolls, wrapped, instead of running past its edge */
-  .pc tbody tr:not(.sect) th { white-space: normal; min-width: 84px; max-width: 104px; }
-  .pc tr.sect th { position: static; }
-  .pc tr.sect th span { position: sticky; left: 5px; display: inline-block; white-space: normal;
-                        max-width: calc(100vw - 66px); }
+@media (max-width: 760px) {  /* a phone: one block per number, one line per design in it */
+  /* Beyond two pins the columns no longer fit 390 px, and a table scrolling sideways hides the
+     designs being compared. As blocks, any number of pins (up to the page's limit) reads down the
+     screen, and the values of one number stay one under the other, each named by its design. */
+  .pc, .pc thead, .pc tbody, .pc tr, .pc th, .pc td { display: block; width: auto; }
+  .pc th, .pc td { padding: 1px 4px; border: 0; }
+  .pc thead tr { border-bottom: 1px solid #d0d7de; padding: 0 0 4px; }
+  .pc thead th { text-align: left; font-weight: 400; color: #57606a; white-space: normal; overflow-wrap: anywhere; }
+  .pc { display: flex; flex-direction: column; } .pc caption { order: 1; white-space: normal; }  /* still last */
+  .pc thead th:first-child { font-size: 0; }  /* its word "number" heads the row names' column, which a phone has not */
+  .pc thead th:first-child::before { content: "designs compared"; font-size: 12px; color: #24292f; font-weight: 600; }
+  .pc tbody tr { border-bottom: 1px solid #eaeef2; padding: 3px 0; }
+  .pc tbody tr:not(.sect) th { white-space: normal; color: #24292f; }
+  .pc tr.sect { border-bottom: 0; padding-top: 6px; } .pc tr.sect th { white-space: normal; }
+  .pc td { display: flex; flex-wrap: wrap; justify-content: space-between; gap: 0 8px; }
+  .pc td::before { content: attr(data-label); color: #57606a; text-align: left; }
 }
 """
 
@@ -168,23 +174,34 @@ def compare_table(inp: CompareInputs) -> tuple[list[DesignNumbers], list[Row]]:
     return columns, table_rows(columns, inp.target_db, inp.budget)
 
 
+def short_names(columns: list[DesignNumbers]) -> list[str]:
+    """What names each design on a line of a phone's blocks: "current", "pin 1", "pin 2", …"""
+    return ["current", *(f"pin {i}" for i in range(1, len(columns)))]
+
+
 def compare_html(columns: list[DesignNumbers], rows: list[Row], *, caption: str = "") -> str:
-    """The table as escaped HTML (labels typed by a user are shown as text)."""
+    """The table as escaped HTML (labels typed by a user are shown as text). Each cell carries its
+    design's short name (``data-label``), which a phone shows before the value (CSS); a header
+    that does not start with that name gets it in front, so that a typed label still tells which
+    pin it is."""
     esc = html.escape
-    head = "".join(f'<th scope="col">{esc(c.label)}</th>' for c in columns)
+    names = short_names(columns)
+    heads = [c.label if c.label.startswith(name) else f"{name}: {c.label}" for c, name in zip(columns, names)]
+    head = "".join(f'<th scope="col">{esc(h)}</th>' for h in heads)
     body = []
     for r in rows:
         if r.section:
             body.append(f'<tr class="sect"><th scope="rowgroup" colspan="{len(columns) + 1}"><span>{esc(r.label)}</span></th></tr>')
         else:
-            body.append(f'<tr><th scope="row">{esc(r.label)}</th>' + "".join(f"<td>{esc(c)}</td>" for c in r.cells) + "</tr>")
+            body.append(f'<tr><th scope="row">{esc(r.label)}</th>'
+                        + "".join(f'<td data-label="{esc(name)}">{esc(c)}</td>' for c, name in zip(r.cells, names)) + "</tr>")
     cap = f"<caption>{esc(caption)}</caption>" if caption else ""
     return (f'<div class="pc-wrap"><table class="pc">{cap}<thead><tr><th scope="col">number</th>{head}</tr></thead>'
             f'<tbody>{"".join(body)}</tbody></table></div>')
 
 
 CAPTION = ("Top stage of each design; gains from vis_core's Eq. 7 response, the main peak and the isolation "
-           "frequency as in the key strip. “Pin current design” in the sidebar adds a column; “Clear pins” hides "
+           "frequency as in the key strip. “Pin current design” in the sidebar adds the design to the table; “Clear pins” hides "
            "the table.")
 
 
@@ -218,7 +235,7 @@ class CompareView(View):
                                   margin=(4, 8))
         self.card = pn.Card(self.table, title="Designs side by side: the current design and every pinned one",
                             sizing_mode="stretch_width", collapsible=False, margin=(6, 6), header_background="#eef2f8",
-                            css_classes=["card-compare"], visible=False)
+                            css_classes=["card", "card-compare"], visible=False)
         self.drawn: tuple | None = None
 
     def draw(self, result) -> None:

@@ -74,6 +74,19 @@ PROCESS_COST = 10_000
 #: One marker per rubber searched, in the order of the search (the rubber, then "also search").
 RUBBER_MARKERS = ("circle", "triangle", "square")
 RUBBER_MARKER_SYMBOLS = ("●", "▲", "■")
+#: The rubbers' table on a phone: one block per rubber, each cell a line named by its column (as
+#: six columns in ~350 px, the names wrapped to four lines and "0.204 kg" broke at its space).
+RUBBER_TABLE_CSS = """
+@media (max-width: 760px) {
+  .ftt table.search-rubbers, .search-rubbers tbody, .search-rubbers tr, .search-rubbers td { display: block; width: auto; }
+  .search-rubbers tr:first-child { display: none; }
+  .search-rubbers tr { border-bottom: 1px solid #d0d7de; padding: 3px 0; }
+  .ftt .search-rubbers td { border: 0; padding: 1px 2px; text-align: left; }
+  .ftt .search-rubbers td.num { white-space: nowrap; }
+  .search-rubbers td[data-label]:not([data-label=""])::before { content: attr(data-label) ": "; color: #57606a; font-weight: 600; }
+  .search-rubbers td:first-child { font-weight: 600; } .search-rubbers td:first-child .note { font-weight: 400; }
+}
+"""
 
 
 class SearchCancelled(RuntimeError):
@@ -322,7 +335,7 @@ class SearchView(View):
         self.progress = pn.indicators.Progress(value=0, max=100, visible=False, css_classes=["search-progress"],
                                                sizing_mode="stretch_width", margin=(4, 8), bar_color="primary")
         self.message = MessagePane("msg-search", "danger", margin=(2, 8))
-        self.summary = pn.pane.HTML("", css_classes=["search-summary"], stylesheets=[CSS], sizing_mode="stretch_width",
+        self.summary = pn.pane.HTML("", css_classes=["search-summary"], stylesheets=[CSS, RUBBER_TABLE_CSS], sizing_mode="stretch_width",
                                     margin=(4, 8))
         on_click(self.session, self.run_button, s, self.run, "starting the search")
         on_click(self.session, self.load_best, s, self.load_best_design, "loading the best design")
@@ -647,23 +660,25 @@ class SearchView(View):
         """Each rubber's lightest passing design (or its closest one), one row per rubber."""
         gap = isinstance(self.requirement, vc.GapNoiseRequirement)
         x = x_of(r, self.requirement)[0]
+        what = "gap rms" if gap else "isolation"
         rows = []
         for row in rubber_rows(r):
             rub = row["rubber"]
             consts = f"K {rub.stiffness:,.7g} N/m, C {rub.damping:.3g} N·s/m, η {rub.loss_factor:.3g}"
             j = row["best"] if row["best"] is not None else row["closest"]
             if j is None:
-                cells = "<td colspan='5'>none within the mass limit</td>"
+                cells = "<td colspan='5' data-label=''>none within the mass limit</td>"
             else:
                 judged = f"{x[j]:.3g} pm" if gap else fmt_hz(float(r.isolation_frequency_hz[j]))
                 verdict = "<span class='pass'>lightest passing</span>" if row["best"] is not None else \
                     "<span class='fail'>none passes</span>; closest"
-                cells = (f"<td>{verdict}</td><td class='num'>{int(r.n_stages[j])}</td>"
-                         f"<td class='num'>{r.plate_mass_kg[j] * 1e3:.4g} g</td><td class='num'>{r.total_mass_kg[j]:.4g} kg</td>"
-                         f"<td class='num'>{r.margin_db[j]:+.1f} dB, {judged}</td>")
+                # data-label: the column's name, which a phone shows before each cell (RUBBER_TABLE_CSS)
+                cells = (f"<td data-label=''>{verdict}</td><td class='num' data-label='n'>{int(r.n_stages[j])}</td>"
+                         f"<td class='num' data-label='plates'>{r.plate_mass_kg[j] * 1e3:.4g} g</td>"
+                         f"<td class='num' data-label='total'>{r.total_mass_kg[j]:.4g} kg</td>"
+                         f"<td class='num' data-label='margin, {what}'>{r.margin_db[j]:+.1f} dB, {judged}</td>")
             rows.append(f"<tr><td>{row['symbol']} {html.escape(row['name'])}<div class='note'>{consts}; "
                         f"{row['passes']} pass</div></td>{cells}</tr>")
-        what = "gap rms" if gap else "isolation"
         return ("<table class='search-rubbers'><tr><th>rubber</th><th></th><th class='num'>n</th><th class='num'>plates</th>"
                 f"<th class='num'>total</th><th class='num'>margin, {what}</th></tr>{''.join(rows)}</table>")
 

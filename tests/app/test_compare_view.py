@@ -27,7 +27,7 @@ def table(html_text: str) -> tuple[list[str], dict[str, list[str]]]:
     head = [html.unescape(x) for x in re.findall(r'<th scope="col">(.*?)</th>', html_text)][1:]
     rows = {}
     for label, cells in re.findall(r'<tr><th scope="row">(.*?)</th>(.*?)</tr>', html_text):
-        rows[html.unescape(label)] = [html.unescape(c) for c in re.findall(r"<td>(.*?)</td>", cells)]
+        rows[html.unescape(label)] = [html.unescape(c) for c in re.findall(r"<td[^>]*>(.*?)</td>", cells)]
     return head, rows
 
 
@@ -63,7 +63,8 @@ def pin_designs(page):
 def test_every_pinned_design_shows_vis_cores_numbers(page):
     pin_designs(page)
     head, rows = table(page.views["compare"].table.object)
-    assert head == ["current design"] + [label for label, _ in DESIGNS]
+    # a typed label gets the pin's number in front: a phone names each design's line by it
+    assert head == ["current design"] + [f"pin {i}: {label}" for i, (label, _) in enumerate(DESIGNS, 1)]
     stacks = [page.state.design.stack] + [vc.Stack.uniform(v["n"], v["mass"], v["stiffness"], v["damping"], v["loss_factor"])
                                           for _, v in DESIGNS]
     f = page.state.floor
@@ -117,3 +118,17 @@ def test_the_card_shows_while_designs_are_pinned(page):
     assert view.card.visible is True and "one" in view.table.object
     page.state.pins.clear()
     assert view.card.visible is False
+
+
+def test_every_cell_is_named_by_its_design_for_a_phone(page):
+    # A phone shows the table as one block per number, each design a line named by data-label
+    pin_designs(page)
+    page.state.pin_current("pin 4: as typed")  # a label that already starts with its name keeps it as is
+    text = page.views["compare"].table.object
+    head, _ = table(text)
+    assert head[0] == "current design" and head[-1] == "pin 4: as typed"
+    names = ["current", "pin 1", "pin 2", "pin 3", "pin 4"]
+    rows = re.findall(r'<tr><th scope="row">.*?</th>(.*?)</tr>', text)
+    assert len(rows) >= 12
+    for cells in rows:
+        assert re.findall(r'<td data-label="(.*?)">', cells) == names

@@ -16,6 +16,7 @@ import io
 import pytest
 
 from stm_vis_testkit import browser as bh
+from tests.browser.canvas_fit import canvases
 from tests.browser.test_browser_layout import BEYOND_JS, DESKTOP, LAPTOP, PHONE, clipped, open_at
 
 pytestmark = pytest.mark.browser
@@ -24,30 +25,6 @@ SCREENS = {"phone": (PHONE, True), "laptop": (LAPTOP, False), "desktop": (DESKTO
 
 #: Bokeh figures of these views, by model name.
 FIGURES = ("modes-fig", "peaks-fig", "map-fig")
-
-#: A Bokeh figure's layout as BokehJS drew it (canvas px): the whole plot, its data frame, its
-#: legends' boxes and where they sit, and the title's width in the title's own font.
-PLOT_JS = """
-(name) => { let m = null;
-  for (const d of Bokeh.documents) for (const x of d._all_models.values()) if (x.name === name) m = x;
-  if (!m) return null;
-  const v = Bokeh.index.find_one(m);
-  if (!v) return null;
-  const box = (b) => ({left: b.left, right: b.right, top: b.top, bottom: b.bottom, width: b.width, height: b.height});
-  const legends = [];
-  for (const side of ['center', 'left', 'right', 'above', 'below'])
-    for (const r of m[side]) if (r.type === 'Legend') {
-      const lv = Bokeh.index.find_one(r);
-      const shown = r.items.filter((i) => i.visible).length;
-      legends.push({side, visible: r.visible, items: shown, box: lv ? box(lv.bbox) : null});
-    }
-  const t = m.title;
-  const ctx = document.createElement('canvas').getContext('2d');
-  ctx.font = `${t.text_font_style} ${t.text_font_size} ${t.text_font}`;
-  return {plot: box(v.bbox), frame: box(v.frame.bbox), legends, title: t.text, title_width: ctx.measureText(t.text).width};
-}
-"""
-
 
 def _wait_for_design_views(page) -> None:
     """The design tab's later views are built after the first paint: wait until they are drawn."""
@@ -77,7 +54,7 @@ def screens(browser, dashboard_server):
 
 def plot_layout(page, name: str) -> dict:
     page.locator(f".plot-{name}").first.scroll_into_view_if_needed()
-    layout = page.evaluate(PLOT_JS, name)
+    layout = canvases(page, [name])[name]
     assert layout is not None, f"no drawn figure named {name!r}"
     return layout
 
@@ -89,8 +66,8 @@ def test_legends_sit_under_their_plots_and_leave_the_data_alone(screens, screen)
         lay = plot_layout(page, name)
         frame, plot = lay["frame"], lay["plot"]
         [legend] = lay["legends"]
-        assert legend["side"] == "below" and legend["visible"] and legend["items"] >= 3, (name, legend)
-        box = legend["box"]
+        assert legend["side"] == "below" and legend["visible"] and legend["entries"] >= 3, (name, legend)
+        box = legend
         # under the data frame (not over the curves, the points or the axis labels beside them) ...
         assert box["top"] >= frame["bottom"], (name, box, frame)
         # ... and every entry inside the plot: a legend wider than the card would be cut
@@ -99,7 +76,7 @@ def test_legends_sit_under_their_plots_and_leave_the_data_alone(screens, screen)
         # The data get the plot's width but for the axis labels and the toolbar: on the phone the
         # legend beside the mode shapes left the frame 170 of 370 px (46 %); without it the frame is
         # ~270 px (73 %: 60 px of y labels, 30 px of toolbar). 65 % fails the former layout.
-        assert frame["width"] >= 0.65 * plot["width"], (name, screen, frame, plot)
+        assert frame["w"] >= 0.65 * plot["w"], (name, screen, frame, plot)
 
 
 @pytest.mark.parametrize("screen", list(SCREENS))
@@ -109,8 +86,8 @@ def test_plot_titles_fit_their_plots(screens, screen):
     page = screens[screen]
     for name in FIGURES:
         lay = plot_layout(page, name)
-        assert lay["title"] and lay["title_width"] <= lay["frame"]["width"], (name, screen, lay["title"],
-                                                                             lay["title_width"], lay["frame"])
+        assert lay["title"] and lay["titleWidth"] <= lay["frame"]["w"], (name, screen, lay["title"],
+                                                                        lay["titleWidth"], lay["frame"])
 
 
 def test_phone_eq8_table_gives_each_note_the_screens_width(screens):
@@ -168,7 +145,9 @@ def test_3d_scene_draws_nothing_up_to_the_cards_edges(screens, screen):
     w, h = img.size
     edge = 3  # px: the outermost columns on each side
     # Below plotly's modebar (its icons end ~40 px down, right-aligned but ~10 px from the edge).
-    dark = [(x, y) for x in [*range(edge), *range(w - edge, w)] for y in range(40, h) if img.getpixel((x, y)) < 235]
+    # Not the last row: a scene whose box starts at a fractional y is shot one row taller, and that
+    # row is the card's bottom border.
+    dark = [(x, y) for x in [*range(edge), *range(w - edge, w)] for y in range(40, h - 1) if img.getpixel((x, y)) < 235]
     assert dark == [], (screen, img.size, dark[:10])
 
 
@@ -181,14 +160,37 @@ def _pin(page, stiffness: str | None = None) -> None:
         bh.wait_for_revision(page, lambda: (box.fill(stiffness), box.press("Enter")))
 
 
-def test_phone_compares_two_pinned_designs_without_scrolling_sideways(screens):
+#: The phone's designs-side-by-side blocks, read from the page: the table's and its box's widths,
+#: each number's block (its name and, per design, the name before the value, the value's lines
+#: and whether the line fits its block).
+COMPARE_JS = """(h) => { const root = h.shadowRoot || h;
+  const wrap = root.querySelector('.pc-wrap'), t = root.querySelector('table.pc');
+  const lines = (el) => { const r = document.createRange(); r.selectNodeContents(el);
+    return new Set([...r.getClientRects()].filter((q) => q.width > 0).map((q) => Math.round(q.top))).size; };
+  const rows = [...t.querySelectorAll('tbody tr:not(.sect)')].map((tr) => ({
+    name: tr.querySelector('th').innerText,
+    cells: [...tr.querySelectorAll('td')].map((td) => ({
+      label: getComputedStyle(td, '::before').content, value: td.innerText, lines: lines(td.lastChild || td),
+      fits: td.scrollWidth <= td.clientWidth + 1, left: td.getBoundingClientRect().left, right: td.getBoundingClientRect().right}))}));
+  const heads = [...t.querySelectorAll('thead th')].map((th) => th.innerText);
+  const w = wrap.getBoundingClientRect();
+  return {scroll: wrap.scrollWidth, client: wrap.clientWidth, wrap: {left: w.left, right: w.right}, rows, heads,
+          head_row: getComputedStyle(t.querySelector('thead tr')).display}; }"""
+
+
+def test_phone_compares_pinned_designs_up_to_the_limit_without_scrolling_sideways(screens):
+    # Three designs fitted 390 px as columns; a fourth did not, and the table scrolled sideways in
+    # its box, hiding the designs being compared. As one block per number, each design a line named
+    # by the design, any number of pins reads down the screen.
+    from stm_vis_app.pins import MAX_PINNED
+
     page = screens["phone"]
     drawer = page.locator(".btn-drawer button").first
     drawer.tap()
     page.locator(".sidebar").first.wait_for(state="visible")
     try:
-        _pin(page, "40000")
-        _pin(page, "20000")
+        for k in range(MAX_PINNED):
+            _pin(page, str(10000 * (k + 2)))
     finally:
         drawer.tap()
         page.locator(".sidebar").first.wait_for(state="hidden")
@@ -196,16 +198,48 @@ def test_phone_compares_two_pinned_designs_without_scrolling_sideways(screens):
     card.wait_for(state="visible")
     card.scroll_into_view_if_needed()
     bh.wait_for_quiet(page, quiet_ms=500)
-    fit = page.locator(".table-compare").first.evaluate("""(h) => { const root = h.shadowRoot || h;
-      const wrap = root.querySelector('.pc-wrap'), t = root.querySelector('table.pc');
-      const sect = [...root.querySelectorAll('tr.sect th span')].map((s) => s.getBoundingClientRect());
-      const w = wrap.getBoundingClientRect();
-      return {scroll: wrap.scrollWidth, client: wrap.clientWidth, columns: t.querySelectorAll('thead th').length,
-              sections: sect.map((r) => ({left: r.left, right: r.right})), wrap: {left: w.left, right: w.right}}; }""")
-    assert fit["columns"] == 4, fit  # the row names, the current design and two pins
-    # Row names wrap, so three designs fit the 390 px screen: nothing to scroll to
-    assert fit["scroll"] <= fit["client"] + 1, fit
-    # and every section title (the noise budget's is ~330 px long) wraps inside the visible box
-    assert fit["sections"] and all(s["left"] >= fit["wrap"]["left"] - 0.5 and s["right"] <= fit["wrap"]["right"] + 0.5
-                                   for s in fit["sections"]), fit
+    fit = page.locator(".table-compare").first.evaluate(COMPARE_JS)
+    names = ["current", *(f"pin {i}" for i in range(1, MAX_PINNED + 1))]
+    assert fit["head_row"] == "block" and len(fit["heads"]) == MAX_PINNED + 2, fit["heads"]  # "number" + 7 designs
+    assert all(h.startswith(n) for h, n in zip(fit["heads"][1:], ["current design", *names[1:]])), fit["heads"]
+    assert fit["scroll"] <= fit["client"] + 1, fit  # nothing to scroll to inside the card
+    assert len(fit["rows"]) >= 12, fit["rows"]
+    for row in fit["rows"]:
+        # every design in every number's block, named, its value on one line inside the block
+        assert [c["label"].strip('"') for c in row["cells"]] == names, row
+        bad = [c for c in row["cells"] if c["lines"] != 1 or not c["fits"]
+               or c["left"] < fit["wrap"]["left"] - 0.5 or c["right"] > fit["wrap"]["right"] + 0.5]
+        assert bad == [], (row["name"], bad)
     assert clipped(page, ".card-compare") == []
+    widths = page.evaluate(BEYOND_JS, [])
+    assert widths["scroll"] <= widths["client"] and widths["beyond"] == [], widths
+
+
+#: A card that pairs a table with its plot, and the two inside it: their boxes on the page.
+PAIRED_JS = """([card, first, second]) => { const box = (sel) => { const e = window.__stmDeepQuery(sel);
+    if (!e) return null; const r = e.getBoundingClientRect(); return {left: r.left, right: r.right, top: r.top, bottom: r.bottom}; };
+  return {card: box(card), first: box(first), second: box(second)}; }"""
+
+
+@pytest.mark.parametrize("screen", list(SCREENS))
+def test_tables_and_their_plots_share_one_card(screens, screen):
+    # The modes table beside the mode shapes, the power-law fits beside the peak trend: as two
+    # cards in a row, the table's card ended 150-250 px above the plot's at 1400 px and left white
+    # under it. In one card they sit side by side on a desktop and one under the other below 1200 px.
+    page = screens[screen]
+    # each card's two parts in the order they are laid out (left to right, or top to bottom)
+    for sel, parts in {".card-modes": (".table-modes", ".plot-modes-fig"),
+                       ".card-peaks": (".plot-peaks-fig", ".table-peaks-current")}.items():
+        page.locator(sel).first.scroll_into_view_if_needed()
+        lay = page.evaluate(PAIRED_JS, [sel, *parts])
+        assert None not in lay.values(), (sel, lay)
+        first, second, card = lay["first"], lay["second"], lay["card"]
+        assert card["left"] <= min(first["left"], second["left"]) and card["right"] >= max(first["right"], second["right"]), lay
+        if screen == "desktop":
+            # side by side, tops level (6 px: an HTML pane's 5 px margin that the plot pane has not)
+            assert second["left"] >= first["right"] - 1 and abs(second["top"] - first["top"]) <= 6, (sel, lay)
+        else:
+            assert second["top"] >= first["bottom"] - 1, (sel, screen, lay)
+        # the card ends under its taller part (16 px: the card's padding and border, and the plot
+        # pane's margin)
+        assert card["bottom"] <= max(first["bottom"], second["bottom"]) + 16, (sel, screen, lay)
