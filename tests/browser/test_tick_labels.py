@@ -17,7 +17,7 @@ from stm_vis_testkit import browser as bh
 from tests.browser.canvas_fit import canvases, tick_label_problems
 from tests.browser.test_browser_design_views import _wait_for_design_views
 from tests.browser.test_browser_layout import DESKTOP, LAPTOP, PHONE, open_at
-from tests.browser.test_floor_to_tip import wait_ftt
+from tests.browser.test_floor_to_tip import ftt_status, wait_ftt
 
 pytestmark = pytest.mark.browser
 
@@ -107,6 +107,14 @@ def test_no_tick_labels_collide_or_are_cut_on_any_tab(browser, dashboard_server,
             open_tab(page, i, tab.id)
             if tab.id == "design":
                 _wait_for_design_views(page)
+            if tab.id == "search":  # with a search's points: gap noise over two rubbers, the log x axis of gap rms
+                page.locator(".ctl-search-requirement button", has_text="gap noise").first.click()
+                page.locator(".ctl-search-materials input[type=checkbox]").nth(1).check()
+                wait_ftt(page, "d.busy === 'false'")
+                runs = ftt_status(page)["searchRuns"]
+                page.locator(".btn-run-search button").first.click()
+                wait_ftt(page, "Number(d.searchRuns) > arg && d.searchState === 'done'", runs, timeout_ms=120_000)
+                bh.wait_for_quiet(page, quiet_ms=500)
             seen[tab.id], found = drawn_tick_problems(page)
             if tab.id == "design" and screen == "laptop":  # the 3D scene, where its ticks once collided
                 page.locator(".plot-surface3d").first.scroll_into_view_if_needed()
