@@ -21,6 +21,7 @@ import panel as pn
 import vis_core as vc
 from stm_vis_app import results, wording
 from stm_vis_app.floor_inputs import floor_of
+from stm_vis_app.pins import MAX_PINNED
 from stm_vis_app.views.budget import budget_for
 from stm_vis_app.views.registry import View, register_view
 
@@ -37,25 +38,46 @@ CSS = """
 .pc thead th { color: #24292f; font-weight: 600; white-space: normal; vertical-align: bottom; }
 .pc tbody th { color: #57606a; font-weight: 600; text-align: left; }
 .pc tr.sect th { color: #1f3b73; padding-top: 6px; }
-.pc-wrap { overflow-x: auto; }
-@media (max-width: 760px) {  /* a phone: one block per number, one line per design in it */
-  /* Beyond two pins the columns no longer fit 390 px, and a table scrolling sideways hides the
-     designs being compared. As blocks, any number of pins (up to the page's limit) reads down the
-     screen, and the values of one number stay one under the other, each named by its design. */
-  .pc, .pc thead, .pc tbody, .pc tr, .pc th, .pc td { display: block; width: auto; }
-  .pc th, .pc td { padding: 1px 4px; border: 0; }
-  .pc thead tr { border-bottom: 1px solid #d0d7de; padding: 0 0 4px; }
-  .pc thead th { text-align: left; font-weight: 400; color: #57606a; white-space: normal; overflow-wrap: anywhere; }
-  .pc { display: flex; flex-direction: column; } .pc caption { order: 1; white-space: normal; }  /* still last */
-  .pc thead th:first-child { font-size: 0; }  /* its word "number" heads the row names' column, which a phone has not */
-  .pc thead th:first-child::before { content: "designs compared"; font-size: 12px; color: #24292f; font-weight: 600; }
-  .pc tbody tr { border-bottom: 1px solid #eaeef2; padding: 3px 0; }
-  .pc tbody tr:not(.sect) th { white-space: normal; color: #24292f; }
-  .pc tr.sect { border-bottom: 0; padding-top: 6px; } .pc tr.sect th { white-space: normal; }
-  .pc td { display: flex; flex-wrap: wrap; justify-content: space-between; gap: 0 8px; }
-  .pc td::before { content: attr(data-label); color: #57606a; text-align: left; }
-}
+.pc-wrap { overflow-x: auto; container: pc / inline-size; }
 """
+
+#: One block per number, one line per design in it, where the table's columns do not fit its card.
+#: Beyond two pins the columns no longer fit a 390 px phone, and beyond four a 1024 px laptop's
+#: card (~670 px); a table scrolling sideways hides the designs being compared and cuts its
+#: caption. As blocks, any number of pins (up to the page's limit) reads down the card, and the
+#: values of one number stay one under the other, each named by its design. ``TABLE`` stands for
+#: the table's selector.
+BLOCKS_CSS = """
+  TABLE, TABLE thead, TABLE tbody, TABLE tr, TABLE th, TABLE td { display: block; width: auto; }
+  TABLE th, TABLE td { padding: 1px 4px; border: 0; }
+  TABLE thead tr { border-bottom: 1px solid #d0d7de; padding: 0 0 4px; }
+  TABLE thead th { text-align: left; font-weight: 400; color: #57606a; white-space: normal; overflow-wrap: anywhere; }
+  TABLE { display: flex; flex-direction: column; max-width: 440px; }  /* a name near its value on a laptop's card */
+  TABLE caption { order: 1; white-space: normal; }  /* still last */
+  TABLE thead th:first-child { font-size: 0; }  /* its word "number" heads the row names' column, which blocks have not */
+  TABLE thead th:first-child::before { content: "designs compared"; font-size: 12px; color: #24292f; font-weight: 600; }
+  TABLE tbody tr { border-bottom: 1px solid #eaeef2; padding: 3px 0; }
+  TABLE tbody tr:not(.sect) th { white-space: normal; color: #24292f; }
+  TABLE tr.sect { border-bottom: 0; padding-top: 6px; } TABLE tr.sect th { white-space: normal; }
+  TABLE td { display: flex; flex-wrap: wrap; justify-content: space-between; gap: 0 8px; }
+  TABLE td::before { content: attr(data-label); color: #57606a; text-align: left; }
+"""
+
+
+def columns_width_px(designs: int) -> int:
+    """The card width [px] a table of ``designs`` columns needs: the row names' column (~140 px,
+    "isolation at −120 dB" in bold 12 px text) and ~100 px per design ("−185.2 dB", "20000 N/m"
+    with their padding, the headers wrapped; six designs as columns measured 738 px in Chromium).
+    Never less than 560 px: below that the row names wrap to two or three lines and blocks read
+    better (a phone's card is ~350 px)."""
+    return max(560, 140 + 100 * designs)
+
+
+#: Blocks by the card's width (a container query on .pc-wrap), not the screen's: the laptop's card
+#: is narrower than the screen by the sidebar, and how wide the table is depends on its designs.
+CSS = CSS + "".join(
+    f"@container pc (max-width: {columns_width_px(k)}px) {{{BLOCKS_CSS.replace('TABLE', f'.pc.pc-{k}')}}}\n"
+    for k in range(1, MAX_PINNED + 2))
 
 
 @dataclass(frozen=True)
@@ -196,7 +218,7 @@ def compare_html(columns: list[DesignNumbers], rows: list[Row], *, caption: str 
             body.append(f'<tr><th scope="row">{esc(r.label)}</th>'
                         + "".join(f'<td data-label="{esc(name)}">{esc(c)}</td>' for c, name in zip(r.cells, names)) + "</tr>")
     cap = f"<caption>{esc(caption)}</caption>" if caption else ""
-    return (f'<div class="pc-wrap"><table class="pc">{cap}<thead><tr><th scope="col">number</th>{head}</tr></thead>'
+    return (f'<div class="pc-wrap"><table class="pc pc-{len(columns)}">{cap}<thead><tr><th scope="col">number</th>{head}</tr></thead>'
             f'<tbody>{"".join(body)}</tbody></table></div>')
 
 

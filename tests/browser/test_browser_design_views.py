@@ -215,6 +215,34 @@ def test_phone_compares_pinned_designs_up_to_the_limit_without_scrolling_sideway
     assert widths["scroll"] <= widths["client"] and widths["beyond"] == [], widths
 
 
+@pytest.mark.parametrize("screen", ["laptop", "desktop"])
+def test_wider_screens_compare_any_number_of_pins_without_scrolling_sideways(screens, screen):
+    # A 1024 px laptop's card (~670 px beside the sidebar) held four designs as columns; with six
+    # or seven the table scrolled sideways in its box, the last pin out of sight and the caption cut
+    # at the card's edge. The table switches to blocks by its card's width and its number of
+    # designs (stm_vis_app/views/compare.py): columns while they fit, blocks beyond; a 1400 px
+    # desktop's card holds all seven as columns.
+    from stm_vis_app.pins import MAX_PINNED
+
+    page = screens[screen]
+    page.locator(".btn-pin button").first.wait_for(state="visible")
+    layouts = {}
+    for k in range(1, MAX_PINNED + 1):
+        _pin(page, str(10000 * (k + 2)))
+        card = page.locator(".card-compare").first
+        card.wait_for(state="visible")
+        card.scroll_into_view_if_needed()
+        bh.wait_for_quiet(page, quiet_ms=300)
+        fit = page.locator(".table-compare").first.evaluate(COMPARE_JS)
+        layouts[k] = fit["head_row"]
+        assert len(fit["heads"]) == k + 2, (k, fit["heads"])  # "number", the current design and k pins
+        assert fit["scroll"] <= fit["client"] + 1, (k, fit["scroll"], fit["client"])
+        assert clipped(page, ".card-compare") == [], k
+    # up to three pins as columns, as before; at the page's limit as blocks on a laptop
+    assert [layouts[k] for k in (1, 2, 3)] == ["table-row"] * 3, layouts
+    assert layouts[MAX_PINNED] == ("block" if screen == "laptop" else "table-row"), layouts
+
+
 #: A card that pairs a table with its plot, and the two inside it: their boxes on the page.
 PAIRED_JS = """([card, first, second]) => { const box = (sel) => { const e = window.__stmDeepQuery(sel);
     if (!e) return null; const r = e.getBoundingClientRect(); return {left: r.left, right: r.right, top: r.top, bottom: r.bottom}; };
