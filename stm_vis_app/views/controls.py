@@ -171,6 +171,21 @@ def table_frame(design) -> pd.DataFrame:
     return df.astype({c: object for c in TABLE_COLUMNS})
 
 
+#: Between the lowest and the highest per-stage value in a greyed uniform box ("0.03 .. 0.3"): two
+#: dots, not a dash, so that no end can be read as a negative number or an exponent's sign.
+RANGE_SEP = " .. "
+
+
+def stage_values_text(values) -> str:
+    """What a greyed uniform box says in per-stage mode: the table's value when every stage has the
+    same one ('81200'), else the range the table spans ('81000 .. 81200'). The box never keeps
+    the last uniform value, which the stack no longer uses (the uniform K read 81000 beside a table
+    of 81200)."""
+    values = [float(x) for x in values]
+    lo, hi = min(values), max(values)
+    return entry_text(lo) if lo == hi else f"{entry_text(lo)}{RANGE_SEP}{entry_text(hi)}"
+
+
 def csv_numbers(values) -> str:
     return ", ".join(f"{v:g}" for v in values)
 
@@ -318,6 +333,11 @@ class ControlsView(View):
         def e(widget, part, name, **kw):  # a text entry: the state parses it, a refusal keeps what was typed
             return entry_binding(widget, part, name, **kw)
 
+        def uniform_entry(widget, name, column):  # greyed in per-stage mode: says what the table holds
+            def shown(x):
+                return stage_values_text(getattr(d.stack, column)) if d.mode == "per stage" else entry_text(x)
+            return e(widget, d, name, from_state=shown)
+
         def log_slider(widget, name, exp):
             return b(widget, d, name, to_state=slider_to_value, from_state=lambda y: _exp(y, *exp), **log)
 
@@ -327,11 +347,11 @@ class ControlsView(View):
         bindings = [
             Binding(self.preset, st.apply_preset, lambda: d.preset, report=d, what="the preset"),
             b(self.n, d, "n"), e(self.n_entry, d, "n"),
-            log_slider(self.mass, "mass", MASS_EXP), e(self.mass_entry, d, "mass"),
-            log_slider(self.k, "stiffness", K_EXP), e(self.k_entry, d, "stiffness"),
-            log_slider(self.c, "damping", C_EXP), e(self.c_entry, d, "damping"),
+            log_slider(self.mass, "mass", MASS_EXP), uniform_entry(self.mass_entry, "mass", "masses"),
+            log_slider(self.k, "stiffness", K_EXP), uniform_entry(self.k_entry, "stiffness", "stiffnesses"),
+            log_slider(self.c, "damping", C_EXP), uniform_entry(self.c_entry, "damping", "dampings"),
             b(self.eta, d, "loss_factor", from_state=lambda y: float(np.clip(y, *ETA_RANGE)), **log),
-            e(self.eta_entry, d, "loss_factor"),
+            uniform_entry(self.eta_entry, "loss_factor", "loss_factors"),
             b(self.mode, d, "mode"),
             b(self.freq, v, "freq_range", to_state=lambda x: range_to_state(x, v.freq_range),
               from_state=lambda r: (_exp(r[0], *F_EXP), _exp(r[1], *F_EXP)), **log),
