@@ -120,3 +120,20 @@ def mark_refused(widget, refused: bool) -> None:
 def close_all(bindings) -> None:
     for b in bindings:
         b.close()
+
+
+def watch_upload(widget, load: Callable[[bytes, str | None], Any]):
+    """Call ``load(data, filename)`` for every file chosen in the FileInput ``widget``, an empty
+    file included (``data`` b""): Panel turns an empty file's content into ``None``, the value of
+    "no file" (``FileInput._process_property_change``: ``b64decode(value) if value else None``), so a
+    watcher of ``value`` alone never heard of it and the page said nothing. Here a file name
+    without content is an empty file; clearing the input (no name, no content) is nothing."""
+    def on_change(*events):
+        data = widget.value
+        if data is not None:
+            if any(e.name == "value" for e in events):
+                load(data, widget.filename)
+        elif widget.filename:
+            load(b"", widget.filename)
+
+    return widget.param.watch(on_change, ["value", "filename"])

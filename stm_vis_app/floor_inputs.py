@@ -13,6 +13,7 @@ from __future__ import annotations
 import param
 
 import vis_core as vc
+from vis_core import wording
 from vis_core.spectrum_file import UniversalFileError
 from stm_vis_app import coerce, limits
 from stm_vis_app.coerce import InputError
@@ -123,8 +124,9 @@ class FloorInputs(Part):
             self.refuse(f"File {name!r} could not be read: no data arrived.", fields=FILE_FIELDS)
             return False
         if len(data) > MAX_FLOOR_FILE_BYTES:
-            self.refuse(f"File {name!r} is too large: it has {len(data)} bytes, the limit is "
-                        f"{MAX_FLOOR_FILE_BYTES} bytes (a floor spectrum CSV is far smaller).", fields=FILE_FIELDS)
+            size, limit = wording.size_and_limit(len(data), MAX_FLOOR_FILE_BYTES)
+            self.refuse(f"File {name!r} is too large: it has {size}, the limit is {limit} (a floor spectrum CSV is far "
+                        "smaller).", fields=FILE_FIELDS)
             return False
         try:
             spectrum = self._read(bytes(data), name, self.file_quantity, self.file_kind, self.file_unit)

@@ -22,7 +22,7 @@ from functools import lru_cache
 import param
 
 import vis_core as vc
-from stm_vis_app import coerce
+from stm_vis_app import coerce, wording
 from stm_vis_app.coerce import InputError
 from stm_vis_app.parts import Field, Part
 
@@ -320,9 +320,9 @@ def loop_of(v: dict) -> vc.FeedbackLoop | None:
 
 
 def describe_loop(v: dict) -> str:
-    pi = f", zero {v['zero_hz']:g} Hz" if v["controller"] == "PI" else ""
-    return (f"{v['controller']} at {v['crossover_hz']:g} Hz{pi}, piezo {v['piezo_hz']:g} Hz Q {v['piezo_q']:g}, "
-            f"preamp {v['preamp_hz']:g} Hz, delay {v['delay_us']:g} µs")
+    pi = f", zero {wording.number(v['zero_hz'], 6)} Hz" if v["controller"] == "PI" else ""
+    return (f"{v['controller']} at {wording.number(v['crossover_hz'], 6)} Hz{pi}, piezo {wording.number(v['piezo_hz'], 6)} Hz Q {wording.number(v['piezo_q'], 6)}, "
+            f"preamp {wording.number(v['preamp_hz'], 6)} Hz, delay {wording.number(v['delay_us'], 6)} µs")
 
 
 def preset_changes(preset_id: str) -> tuple[dict, dict]:

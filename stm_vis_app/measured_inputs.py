@@ -18,6 +18,7 @@ from __future__ import annotations
 import param
 
 import vis_core as vc
+from vis_core import wording
 from vis_core.spectrum_file import UniversalFileError
 from stm_vis_app import coerce, limits
 from stm_vis_app.floor_inputs import inert
@@ -91,8 +92,9 @@ class MeasuredInputs(Part):
             self.refuse(f"File {name!r} could not be read: no data arrived.")
             return False
         if len(data) > limits.MAX_UPLOAD_BYTES:
-            self.refuse(f"File {name!r} is too large: it has {len(data)} bytes, the limit is "
-                        f"{limits.MAX_UPLOAD_BYTES} bytes (STM_VIS_MAX_UPLOAD_BYTES). The previous measurement is kept.")
+            size, limit = wording.size_and_limit(len(data), limits.MAX_UPLOAD_BYTES)
+            self.refuse(f"File {name!r} is too large: it has {size}, the limit is {limit} (STM_VIS_MAX_UPLOAD_BYTES). "
+                        "The previous measurement is kept.")
             return False
         kind = {"csv": "a transmissibility CSV", "uff": "a universal file (dataset 58)"}.get(file_format,
                                                                                         "a transmissibility file")

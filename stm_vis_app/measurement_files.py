@@ -26,7 +26,7 @@ import numpy as np
 
 from vis_core import DataFileError
 from vis_core.spectrum_file import universal_file_form
-from vis_core.wording import count
+from vis_core.wording import count, size_and_limit
 
 from stm_vis_app import limits
 
@@ -62,7 +62,8 @@ def _decode(data) -> str:
     if not isinstance(data, (bytes, bytearray)):
         raise DataFileError(f"expected the file's bytes, got {type(data).__name__}")
     if len(data) > MAX_BYTES:
-        raise DataFileError(f"file too large: {len(data)} bytes, the limit is {MAX_BYTES} bytes")
+        size, limit = size_and_limit(len(data), MAX_BYTES)
+        raise DataFileError(f"file too large: {size}, the limit is {limit}")
     raw = bytes(data)
     if not raw.strip():
         raise DataFileError("the file is empty: no data rows")

@@ -39,6 +39,7 @@ import zlib
 from typing import Any
 
 import vis_core as vc
+from vis_core import wording
 from stm_vis_app import coerce, limits
 from stm_vis_app.coerce import InputError
 from stm_vis_app.instrument_inputs import MAX_CHAIN_CHARS, PRESETS, edited_chain_json, preset_chain_json
@@ -92,7 +93,7 @@ def _token_bytes(token: str, what: str, max_chars: int, max_bytes: int, noun: st
     except (binascii.Error, ValueError, zlib.error):
         raise InputError(what, token, f"{noun} saved by this app") from None
     if len(data) > max_bytes or inflate.unconsumed_tail:
-        raise InputError(what, token, f"{noun} of at most {max_bytes} bytes")
+        raise InputError(what, token, f"{noun} of at most {wording.byte_count(max_bytes)}")
     return data
 
 
@@ -312,7 +313,8 @@ def load_json(state, text, source: str = "design file") -> bool:
     size = len(text) if isinstance(text, (bytes, bytearray, str)) else 0
     budget = MAX_DESIGN_FILE_BYTES
     if size > budget:
-        state.design.refuse(f"{source} is {size} bytes; design files up to {budget} bytes are accepted.")
+        size_text, limit = wording.size_and_limit(size, budget)
+        state.design.refuse(f"{source} is {size_text}; design files up to {limit} are accepted.")
         return False
     try:
         if isinstance(text, (bytes, bytearray)):

@@ -179,7 +179,7 @@ def trend_figure(state):
         ok = np.isfinite(y)
         if ok.any():
             fig.line(np.asarray(t.stiffness)[ok], y[ok], line_color=colors[i % len(colors)], line_width=2,
-                     legend_label=f"C = {c:g} N·s/m")
+                     legend_label=f"C = {wording.number(c, 6)} N·s/m")
             fig.scatter(np.asarray(t.stiffness)[ok], y[ok], color=colors[i % len(colors)], size=5)
     if fig.legend:
         fig.legend.location = "top_left"
@@ -229,11 +229,11 @@ def key_numbers_html(state) -> str:
 
 def design_sentence(stack: vc.Stack) -> str:
     if stack.is_uniform:
-        return (f"n = {stack.n} stages, M = {stack.masses[0]:g} kg, K = {stack.stiffnesses[0]:g} N/m, "
-                f"C = {stack.dampings[0]:g} N·s/m, η = {stack.loss_factors[0]:g}")
-    return (f"n = {stack.n} stages (per stage): M = {', '.join(f'{m:g}' for m in stack.masses)} kg; "
-            f"K = {', '.join(f'{k:g}' for k in stack.stiffnesses)} N/m; "
-            f"C = {', '.join(f'{c:g}' for c in stack.dampings)} N·s/m; η = {', '.join(f'{e:g}' for e in stack.loss_factors)}")
+        return (f"n = {stack.n} stages, M = {wording.number(stack.masses[0], 6)} kg, K = {wording.number(stack.stiffnesses[0], 6)} N/m, "
+                f"C = {wording.number(stack.dampings[0], 6)} N·s/m, η = {wording.number(stack.loss_factors[0], 6)}")
+    return (f"n = {stack.n} stages (per stage): M = {', '.join(f'{wording.number(m, 6)}' for m in stack.masses)} kg; "
+            f"K = {', '.join(f'{wording.number(k, 6)}' for k in stack.stiffnesses)} N/m; "
+            f"C = {', '.join(f'{wording.number(c, 6)}' for c in stack.dampings)} N·s/m; η = {', '.join(f'{wording.number(e, 6)}' for e in stack.loss_factors)}")
 
 
 def paper_html(state) -> str:
@@ -256,7 +256,7 @@ def budget_html(r) -> str:
     note = f'<p class="note">⚠ {esc(r.note)}</p>' if r.note else ""
     return (f'<div class="verdict" data-passes="{str(ok).lower()}"><div class="big {"pass" if ok else "fail"}">'
             f'{"PASSES" if ok else "FAILS"}</div>{card_html}</div>'
-            f'<p class="note">Floor: {esc(inp.floor.label)}; head f0 = {esc(fmt_hz(inp.head_f0_hz))}, Q = {inp.head_q:g}. '
+            f'<p class="note">Floor: {esc(inp.floor.label)}; head f0 = {esc(fmt_hz(inp.head_f0_hz))}, Q = {wording.number(inp.head_q, 6)}. '
             f"The gap is the tip–sample distance: floor motion through the stack (|T|) and the head (|H|).</p>{note}")
 
 
@@ -321,8 +321,9 @@ def design_file_html(state) -> str:
     text = persistence.to_json(state)
     size = len(text.encode("utf-8"))
     if size > MAX_EMBEDDED_DESIGN_BYTES:
-        return (f'<p class="note">The design file is {size} bytes (uploaded measurement files included), more than the '
-                f"{MAX_EMBEDDED_DESIGN_BYTES} bytes a report embeds: save it with the page's “Design (JSON)” download.</p>")
+        size_text, limit = wording.size_and_limit(size, MAX_EMBEDDED_DESIGN_BYTES)
+        return (f'<p class="note">The design file is {size_text} (uploaded measurement files included), more than the '
+                f"{limit} a report embeds: save it with the page's “Design (JSON)” download.</p>")
     return ('<details><summary>The design file (JSON): save it as a .json file and load it back with the page\'s '
             f'“Load a design” or <code>stm-vis report</code></summary><pre class="design">{esc(text)}</pre></details>')
 
@@ -409,8 +410,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     try:
         size = path.stat().st_size
         if size > 3 * limits.MAX_UPLOAD_BYTES:
-            print(f"stm-vis: error: {path} is {size} bytes; design files up to {3 * limits.MAX_UPLOAD_BYTES} bytes "
-                  "are accepted", file=sys.stderr)
+            size_text, limit = wording.size_and_limit(size, 3 * limits.MAX_UPLOAD_BYTES)
+            print(f"stm-vis: error: {path} is {size_text}; design files up to {limit} are accepted", file=sys.stderr)
             return 2
         text = path.read_bytes()
     except OSError as exc:

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 
-from vis_core.wording import MINUS, written, count, exact, number  # noqa: F401 - the one number rule, re-exported
+from vis_core.wording import (  # noqa: F401 - the one number rule, re-exported
+    MINUS, byte_count, count, data_size, exact, number, size_and_limit, written)
 
 
 def plain(x: float) -> str:
@@ -191,3 +192,17 @@ def strain_verdict(*, worst_strain: float, worst_element: int, limit: float, n: 
     return (f"{which} is compressed {how}. Beyond the linear range K is no longer constant (the rubber "
             f"stiffens), so the curves above, which assume a constant K, do not hold. Use a stiffer or taller "
             f"rubber, or lighter plates.")
+
+
+#: vis_core's ASCII names of fitted constants (K2, C, eta3: keys of its records, its CLI's CSV and
+#: JSON) -> how the page writes the symbol.
+_SYMBOLS = {"eta": "η"}
+
+
+def fit_parameter(name: str) -> str:
+    """A fitted constant's name as the page writes it: 'eta3' -> 'η3', 'eta' -> 'η', 'K2' stays."""
+    for ascii_, symbol in _SYMBOLS.items():
+        rest = name[len(ascii_):]
+        if name.startswith(ascii_) and (rest == "" or rest.isdigit()):
+            return symbol + rest
+    return name

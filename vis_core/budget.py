@@ -68,6 +68,7 @@ from .floor import DEFAULT_POINTS_PER_DECADE, FloorSpectrum, criterion_spectrum,
 from .head import DEFAULT_HEAD_Q, PAPER_HEAD_F0_HZ, gain_squared, head_transfer
 from .stack import Stack
 from .transmissibility import _check_stack, frequency_response
+from .wording import number
 
 #: Grid density of budgets [points per decade]; see floor.default_frequency_grid.
 POINTS_PER_DECADE = DEFAULT_POINTS_PER_DECADE
@@ -313,7 +314,7 @@ def _warn_if_fundamental_uncovered(stack: Stack, floor: FloorSpectrum) -> None:
     lo, hi = floor.freq_hz[0], floor.freq_hz[-1]
     if not lo <= f1 <= hi:
         warnings.warn(
-            f"the floor spectrum covers {lo:g}–{hi:g} Hz but the stack's fundamental is at {f1:.3g} Hz; "
+            f"the floor spectrum covers {number(lo, 6)}–{number(hi, 6)} Hz but the stack's fundamental is at {number(f1)} Hz; "
             "floor motion outside the spectrum is taken as zero, so the gap noise may be underestimated",
             RuntimeWarning,
             stacklevel=3,

@@ -49,6 +49,7 @@ from .errors import StackValueError
 from .rigid_mass import ChainMass, RigidMass
 from .stack import Stack
 from .transmissibility import FrequencyResponse
+from .wording import number
 
 #: Largest number of items (elements, masses, stacks' stages counted singly) in a chain.
 MAX_CHAIN_ITEMS = 400
@@ -153,7 +154,7 @@ class ChainValidity:
         if self.lowest is None:
             return "no element or mass states a frequency limit"
         lo = self.lowest
-        return f"lumped model trusted below {lo.frequency_hz:.4g} Hz ({lo.what}: {lo.label})"
+        return f"lumped model trusted below {number(lo.frequency_hz, 4)} Hz ({lo.what}: {lo.label})"
 
 
 def _check_item(item, i: int):
@@ -507,11 +508,13 @@ class Chain:
         """Plain text, one line per node from the top down."""
         lines = []
         for nd in reversed(self._nodes):
-            lines.append(f"node {nd.index + 1}: {nd.label or 'mass'} ({nd.mass_kg:.4g} kg) on {nd.element.describe()}")
+            lines.append(
+                f"node {nd.index + 1}: {nd.label or 'mass'} ({number(nd.mass_kg, 4)} kg) on {nd.element.describe()}"
+            )
         return "\n".join(lines)
 
     def __repr__(self) -> str:
-        return f"Chain(label={self.label!r}, nodes={self.n}, total_mass_kg={self.total_mass_kg:.4g})"
+        return f"Chain(label={self.label!r}, nodes={self.n}, total_mass_kg={number(self.total_mass_kg, 4)})"
 
 
 def _frequency_dependent(element) -> bool:

@@ -45,6 +45,7 @@ from .feedback import FeedbackLoop
 from .floor import default_frequency_grid
 from .head import gain_squared
 from .stack import Stack
+from .wording import number
 
 #: Most candidates one search evaluates (each is a whole chain).
 MAX_CANDIDATES = 20_000
@@ -159,8 +160,8 @@ def _item_mass(item) -> float:
 
 def _describe(item) -> str:
     if isinstance(item, Stack):
-        return f"{item.n} stages × {item.masses[0]:.4g} kg" + (
-            "" if item.masses[-1] == item.masses[0] else f" (top {item.masses[-1]:.4g} kg)"
+        return f"{item.n} stages × {number(item.masses[0], 4)} kg" + (
+            "" if item.masses[-1] == item.masses[0] else f" (top {number(item.masses[-1], 4)} kg)"
         )
     return item.describe()
 

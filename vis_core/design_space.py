@@ -34,6 +34,7 @@ from .head import DEFAULT_HEAD_Q, PAPER_HEAD_F0_HZ, gain_squared
 from .modes import uniform_chain_modes
 from .rubber import Rubber
 from .stack import Stack
+from .wording import number
 
 if TYPE_CHECKING:  # chain_search imports this module
     from .chain_search import ChainSearchResult
@@ -81,7 +82,7 @@ def rubber_label(rubber: Rubber) -> str:
     """The rubber's name, or its constants when it has none."""
     if rubber.name:
         return rubber.name
-    return f"K {rubber.stiffness:.4g} N/m, C {rubber.damping:.3g} N·s/m, η {rubber.loss_factor:.3g}"
+    return f"K {number(rubber.stiffness, 4)} N/m, C {number(rubber.damping)} N·s/m, η {number(rubber.loss_factor)}"
 
 
 #: The columns every search result's records share: (key, attribute, type).
@@ -193,8 +194,10 @@ class AttenuationRequirement:
         object.__setattr__(self, "at_and_above", bool(self.at_and_above))
 
     def describe(self) -> str:
-        where = f"at and above {self.freq_hz:g} Hz" if self.at_and_above else f"at {self.freq_hz:g} Hz"
-        return f"attenuation ≥ {self.attenuation_db:g} dB {where}"
+        where = (
+            f"at and above {number(self.freq_hz, 6)} Hz" if self.at_and_above else f"at {number(self.freq_hz, 6)} Hz"
+        )
+        return f"attenuation ≥ {number(self.attenuation_db, 6)} dB {where}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -219,8 +222,8 @@ class GapNoiseRequirement:
 
     def describe(self) -> str:
         return (
-            f"gap rms ≤ {self.target_m * 1e12:g} pm on {self.floor.label} with a "
-            f"{self.head_f0_hz:g} Hz, Q = {self.head_q:g} head"
+            f"gap rms ≤ {number(self.target_m * 1e12, 6)} pm on {self.floor.label} with a "
+            f"{number(self.head_f0_hz, 6)} Hz, Q = {number(self.head_q, 6)} head"
         )
 
 

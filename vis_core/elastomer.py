@@ -47,6 +47,7 @@ from . import validation as _v
 from .element import ElementStatics, IsolationElement, ValidityLimit, _label, _standing_wave, _text, bounded, length
 from .errors import StackValueError
 from .viscoelastic import ComplexModulus, ConstantModulus, modulus_from_dict
+from .wording import number
 
 PAD_SHAPES = ("rectangular", "circular")
 
@@ -87,8 +88,8 @@ def modulus_from_shore_a(shore_a: float) -> float:
         raise StackValueError("shore_a", shore_a, "a Shore A hardness between 0 and 100 (exclusive)")
     if s < GENT_HARDNESS_RANGE[0]:
         warnings.warn(
-            f"shore_a={s:g}: Gent's (1958) hardness–modulus relation is appropriate above about "
-            f"{GENT_HARDNESS_RANGE[0]:g}; below it the modulus is uncertain",
+            f"shore_a={number(s, 6)}: Gent's (1958) hardness–modulus relation is appropriate above about "
+            f"{number(GENT_HARDNESS_RANGE[0], 6)}; below it the modulus is uncertain",
             RuntimeWarning,
             stacklevel=2,
         )
@@ -204,7 +205,7 @@ class ElastomerPad(IsolationElement):
             raise StackValueError(
                 "thickness_m",
                 self.thickness_m,
-                f"a pad no taller than it is wide (≤ {narrowest:g} m here): a taller pad buckles or tilts, "
+                f"a pad no taller than it is wide (≤ {number(narrowest, 6)} m here): a taller pad buckles or tilts, "
                 "and the Gent–Lindley compression modulus does not describe it",
             )
         object.__setattr__(self, "thickness_m", h)
@@ -227,9 +228,13 @@ class ElastomerPad(IsolationElement):
     def from_shore_a(cls, shore_a: float, loss_factor: float = 0.0, **geometry) -> ElastomerPad:
         """A pad whose E comes from its Shore A hardness (Gent 1958), with a constant loss factor η."""
         e = modulus_from_shore_a(shore_a)
-        source = geometry.pop("source", "") or f"E = {e / 1e6:.3g} MPa from {shore_a:g} Shore A (Gent 1958)"
+        source = (
+            geometry.pop("source", "") or f"E = {number(e / 1e6)} MPa from {number(shore_a, 6)} Shore A (Gent 1958)"
+        )
         return cls(
-            ConstantModulus(e, loss_factor, source=f"Gent 1958 from {shore_a:g} Shore A"), source=source, **geometry
+            ConstantModulus(e, loss_factor, source=f"Gent 1958 from {number(shore_a, 6)} Shore A"),
+            source=source,
+            **geometry,
         )
 
     # -- geometry ------------------------------------------------------------------------
@@ -278,7 +283,7 @@ class ElastomerPad(IsolationElement):
                 "utilisation": use,
                 "within_limit": use <= 1.0,
                 "limit_source": source,
-                "note": f"strain {strain:.1%}, shape factor S = {self.shape_factor:.3g}",
+                "note": f"strain {strain:.1%}, shape factor S = {number(self.shape_factor)}",
             }
         )
 
@@ -334,10 +339,10 @@ class ElastomerPad(IsolationElement):
 
     def describe(self) -> str:
         if self.shape == "circular":
-            geom = f"⌀{cast(float, self.diameter_m) * 1e3:.3g} mm"
+            geom = f"⌀{number(cast(float, self.diameter_m) * 1e3)} mm"
         else:
-            geom = f"{cast(float, self.length_m) * 1e3:.3g} × {cast(float, self.width_m) * 1e3:.3g} mm"
+            geom = f"{number(cast(float, self.length_m) * 1e3)} × {number(cast(float, self.width_m) * 1e3)} mm"
         return (
-            f"{self.label}: {self.count} × {geom} × {self.thickness_m * 1e3:.3g} mm, S = {self.shape_factor:.3g}, "
-            f"K_static = {self.static_stiffness():.4g} N/m"
+            f"{self.label}: {self.count} × {geom} × {number(self.thickness_m * 1e3)} mm, S = {number(self.shape_factor)}, "
+            f"K_static = {number(self.static_stiffness(), 4)} N/m"
         )

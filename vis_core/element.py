@@ -31,7 +31,7 @@ import numpy as np
 from . import validation as _v
 from .constants import TWO_PI
 from .errors import StackValueError
-from .wording import exact
+from .wording import exact, number
 
 #: Standard acceleration of gravity g [m/s²] (CGPM 1901, ISO 80000-3), for static loads W = M g.
 STANDARD_GRAVITY = 9.80665
@@ -108,10 +108,10 @@ class ElementStatics:
     def message(self) -> str:
         """One plain sentence saying how the element stands under its load."""
         if math.isnan(self.utilisation):
-            return f"{self.label}: {self.deflection_m * 1e3:.3g} mm static deflection (no load limit stated)"
+            return f"{self.label}: {number(self.deflection_m * 1e3)} mm static deflection (no load limit stated)"
         state = "within" if self.within_limit else "BEYOND"
         return (
-            f"{self.label}: {self.deflection_m * 1e3:.3g} mm static deflection, {self.utilisation:.0%} of its "
+            f"{self.label}: {number(self.deflection_m * 1e3)} mm static deflection, {self.utilisation:.0%} of its "
             f"limit ({self.limit}; {self.limit_source}): {state} the limit"
         )
 
@@ -355,7 +355,7 @@ class SpringDamper(IsolationElement):
         return ElementStatics(
             **{
                 **base.__dict__,
-                "limit": f"load ≤ {self.max_load_n:g} N (the measured range)",
+                "limit": f"load ≤ {number(self.max_load_n, 6)} N (the measured range)",
                 "utilisation": use,
                 "within_limit": use <= 1.0,
                 "limit_source": self.max_load_source or "given",
@@ -380,7 +380,7 @@ class SpringDamper(IsolationElement):
         }
 
     def describe(self) -> str:
-        return f"{self.label}: K = {self.stiffness:.4g} N/m, C = {self.damping:.4g} N·s/m, η = {self.loss_factor:.3g}"
+        return f"{self.label}: K = {number(self.stiffness, 4)} N/m, C = {number(self.damping, 4)} N·s/m, η = {number(self.loss_factor)}"
 
 
 def _as_elements(name: str, elements) -> tuple:

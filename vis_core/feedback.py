@@ -60,6 +60,7 @@ from scipy import optimize
 from . import validation as _v
 from .constants import TWO_PI
 from .errors import StackValueError
+from .wording import number
 
 #: 1 Å [m].
 ANGSTROM_M = 1e-10
@@ -136,7 +137,7 @@ class FeedbackLoop:
             ("piezo_sensitivity_m_per_v", dz, 1e-3, "m/V"),
         ):
             if value > hi:
-                raise StackValueError(name, value, f"a value ≤ {hi:g} {unit}".rstrip())
+                raise StackValueError(name, value, f"a value ≤ {number(hi, 6)} {unit}".rstrip())
         for name, value in (("integral_gain_v_per_s", ki), ("proportional_gain_v", kp)):
             if value * dz * nd * math.log(10) / ANGSTROM_M > 1e12:
                 raise StackValueError(name, value, "a gain giving a loop crossover below 1e11 Hz")
@@ -270,12 +271,12 @@ class FeedbackLoop:
         return m
 
     def describe(self) -> str:
-        ctrl = "integrator" if self.proportional_gain_v == 0 else f"PI (K_p = {self.proportional_gain_v:.3g} V)"
+        ctrl = "integrator" if self.proportional_gain_v == 0 else f"PI (K_p = {number(self.proportional_gain_v)} V)"
         return (
-            f"{ctrl}, K_i = {self.integral_gain_v_per_s:.4g} V/s (integrator crossover "
-            f"{self.integrator_crossover_hz:.4g} Hz), piezo {self.piezo_resonance_hz:.4g} Hz Q {self.piezo_q:g}, "
-            f"preamp {self.preamp_bandwidth_hz:.4g} Hz, delay {self.delay_s * 1e6:.3g} µs, "
-            f"{self.current_decades_per_angstrom:g} decade/Å"
+            f"{ctrl}, K_i = {number(self.integral_gain_v_per_s, 4)} V/s (integrator crossover "
+            f"{number(self.integrator_crossover_hz, 4)} Hz), piezo {number(self.piezo_resonance_hz, 4)} Hz Q {number(self.piezo_q, 6)}, "
+            f"preamp {number(self.preamp_bandwidth_hz, 4)} Hz, delay {number(self.delay_s * 1e6)} µs, "
+            f"{number(self.current_decades_per_angstrom, 6)} decade/Å"
         )
 
     def to_dict(self) -> dict:
@@ -391,13 +392,15 @@ class LoopMargins:
         if bad_gm:
             worst = min(bad_gm, key=lambda c: c.margin)
             parts.append(
-                f"gain margin {worst.margin:.3g} dB at {worst.frequency_hz:.4g} Hz (|L| = {worst.magnitude:.3g} "
+                f"gain margin {number(worst.margin)} dB at {number(worst.frequency_hz, 4)} Hz (|L| = {number(worst.magnitude)} "
                 "where L is negative real)"
             )
         bad_pm = [c for c in self.gain_crossovers if c.margin <= 0]
         if bad_pm:
             worst = min(bad_pm, key=lambda c: c.margin)
-            parts.append(f"phase margin {worst.margin:.3g}° at the {worst.frequency_hz:.4g} Hz gain crossover")
+            parts.append(
+                f"phase margin {number(worst.margin)}° at the {number(worst.frequency_hz, 4)} Hz gain crossover"
+            )
         why = "; ".join(parts) if parts else "L(jω) encircles −1"
         return (
             f"a stable loop; this one has {self.unstable_poles} closed-loop poles in the right half-plane "

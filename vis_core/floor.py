@@ -76,7 +76,7 @@ from . import validation as _v
 from ._integration import segment_integrals
 from .constants import TWO_PI
 from .errors import StackValueError
-from .wording import count
+from .wording import count, number
 
 #: One-third-octave bandwidth as a fraction of the centre frequency,
 #: B/f_c = 2^(1/6) − 2^(−1/6) = 0.23156 (often rounded to 0.2316).
@@ -399,7 +399,7 @@ def third_octave_centres(f_min_hz: float = 1.0, f_max_hz: float = 80.0) -> np.nd
     lo = _v.positive_scalar("f_min_hz", f_min_hz)
     hi = _v.positive_scalar("f_max_hz", f_max_hz)
     if hi < lo:
-        raise StackValueError("f_max_hz", f_max_hz, f"a frequency ≥ f_min_hz={lo:g}")
+        raise StackValueError("f_max_hz", f_max_hz, f"a frequency ≥ f_min_hz={number(lo, 6)}")
     k = np.arange(np.ceil(3 * np.log2(lo / 1000.0) - 0.5), np.floor(3 * np.log2(hi / 1000.0) + 0.5) + 1)
     return 1000.0 * 2.0 ** (k / 3.0)
 
@@ -497,7 +497,9 @@ class FloorSpectrum:
         lo, hi = self.freq_hz[0], self.freq_hz[-1]
         beyond = (f < lo) | (f > hi)
         if outside == "error" and np.any(beyond):
-            raise StackValueError("freq_hz", freq_hz, f"frequencies within the spectrum's {lo:g}–{hi:g} Hz")
+            raise StackValueError(
+                "freq_hz", freq_hz, f"frequencies within the spectrum's {number(lo, 6)}–{number(hi, 6)} Hz"
+            )
         s = self.displacement_psd
         out = np.empty_like(f)
         positive = s > 0
@@ -622,7 +624,9 @@ def third_octave_bands(spectrum, f_min_hz: float | None = None, f_max_hz: float 
     hi = data[-1] if f_max_hz is None else _v.positive_scalar("f_max_hz", f_max_hz)
     fc = third_octave_centres(lo, hi)
     if fc.size == 0:
-        raise StackValueError("f_max_hz", hi, f"a range holding at least one band centre (from f_min_hz={lo:g})")
+        raise StackValueError(
+            "f_max_hz", hi, f"a range holding at least one band centre (from f_min_hz={number(lo, 6)})"
+        )
     f1, f2 = third_octave_band_edges(fc)
     nodes = np.unique(np.concatenate([f1, f2, data[(data > f1[0]) & (data < f2[-1])]]))
     sx = spectrum.resample(nodes, outside="constant_velocity")
@@ -681,7 +685,9 @@ def criterion_displacement_psd(criterion, freq_hz, outside: str = "constant_velo
     lo, hi = crit.band_hz
     below, above = f < lo, f > hi
     if outside == "error" and np.any(below | above):
-        raise StackValueError("freq_hz", freq_hz, f"frequencies within {crit.name}'s {lo:g}–{hi:g} Hz")
+        raise StackValueError(
+            "freq_hz", freq_hz, f"frequencies within {crit.name}'s {number(lo, 6)}–{number(hi, 6)} Hz"
+        )
     v = crit.velocity_rms_at(f)
     if outside == "constant_velocity":
         v[below] = crit.segments[0].velocity_rms(lo)
@@ -713,7 +719,7 @@ def default_frequency_grid(
     lo = _v.positive_scalar("f_min_hz", f_min_hz)
     hi = _v.positive_scalar("f_max_hz", f_max_hz)
     if hi <= lo:
-        raise StackValueError("f_max_hz", f_max_hz, f"a frequency > f_min_hz={lo:g}")
+        raise StackValueError("f_max_hz", f_max_hz, f"a frequency > f_min_hz={number(lo, 6)}")
     ppd = _v.as_positive_int("points_per_decade", points_per_decade, maximum=100_000)
     npts = max(2, int(np.ceil(np.log10(hi / lo) * ppd)) + 1)
     _v.check_grid_size("frequency grid", npts)
@@ -755,7 +761,7 @@ def criterion_spectrum(criterion, freq_hz=None, outside: str = "constant_velocit
     return FloorSpectrum(
         freq_hz=f,
         displacement_psd=sx,
-        label=f"{crit.name} ({crit.velocity_rms * 1e6:g} µm/s)",
-        source=f"{crit.source}; {crit.form}; defined {crit.band_hz[0]:g}–{crit.band_hz[1]:g} Hz, {where}",
+        label=f"{crit.name} ({number(crit.velocity_rms * 1e6, 6)} µm/s)",
+        source=f"{crit.source}; {crit.form}; defined {number(crit.band_hz[0], 6)}–{number(crit.band_hz[1], 6)} Hz, {where}",
         valid_band_hz=crit.band_hz,
     )

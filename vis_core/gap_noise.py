@@ -52,6 +52,7 @@ from .spectrum_file import (
     _split,
     data_lines,
 )
+from .wording import number
 
 #: ħ [J·s] and the electron mass [kg] (CODATA 2018, exact ħ from the SI definition of h).
 HBAR = 1.054571817e-34
@@ -215,7 +216,7 @@ def read_gap_noise(
             raise DataFileError(f"frequency must be > 0 Hz, found {cells[0][:40]}", line=lineno, column="frequency")
         if freqs and f <= freqs[-1]:
             raise DataFileError(
-                f"frequencies must increase strictly: {cells[0][:40]} Hz follows {freqs[-1]:g} Hz",
+                f"frequencies must increase strictly: {cells[0][:40]} Hz follows {number(freqs[-1], 6)} Hz",
                 line=lineno,
                 column="frequency",
             )
@@ -257,7 +258,7 @@ def read_gap_noise(
         i0 = _v.positive_scalar("setpoint_current_a", setpoint_current_a)
         two_kappa = _v.positive_scalar("decay_constant_per_m", decay_constant_per_m)
         gap = raw / (two_kappa * i0) ** 2
-        conversion = f"S_gap = S_I/(2κ I0)², I0 = {i0:g} A, 2κ = {two_kappa:g} 1/m"
+        conversion = f"S_gap = S_I/(2κ I0)², I0 = {number(i0, 6)} A, 2κ = {number(two_kappa, 6)} 1/m"
     else:
         gap = raw
         conversion = "z signal taken as gap motion"
@@ -329,8 +330,8 @@ def compare_gap_noise(measured: MeasuredGapNoise, budget: NoiseBudget, band_hz=N
         if not hi > lo:
             raise StackValueError(
                 "budget",
-                f"{fb[0]:g}–{fb[-1]:g} Hz",
-                f"a budget whose grid overlaps the measurement's {measured.freq_hz[0]:g}–{measured.freq_hz[-1]:g} Hz",
+                f"{number(fb[0], 6)}–{number(fb[-1], 6)} Hz",
+                f"a budget whose grid overlaps the measurement's {number(measured.freq_hz[0], 6)}–{number(measured.freq_hz[-1], 6)} Hz",
             )
         band = (float(lo), float(hi))
     else:
@@ -340,7 +341,9 @@ def compare_gap_noise(measured: MeasuredGapNoise, budget: NoiseBudget, band_hz=N
             raise StackValueError("band_hz", band_hz, "(low, high) [Hz]") from None
         b_lo, b_hi = _v.positive_scalar("band_hz", b_lo), _v.positive_scalar("band_hz", b_hi)
         if not (lo <= b_lo < b_hi <= hi):
-            raise StackValueError("band_hz", band_hz, f"low < high within the common range {lo:g}–{hi:g} Hz")
+            raise StackValueError(
+                "band_hz", band_hz, f"low < high within the common range {number(lo, 6)}–{number(hi, 6)} Hz"
+            )
         band = (b_lo, b_hi)
     f = measured.freq_hz
     inside = (f >= fb[0]) & (f <= fb[-1])

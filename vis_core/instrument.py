@@ -42,6 +42,7 @@ from .errors import StackValueError
 from .feedback import FeedbackLoop, LoopMargins
 from .floor import FloorSpectrum, criterion_spectrum, default_frequency_grid
 from .head import DEFAULT_HEAD_Q, PAPER_HEAD_F0_HZ, head_transfer
+from .wording import number
 
 #: Default frequency range [Hz] of a budget on a named floor criterion (as vis_core.floor's grid).
 DEFAULT_RANGE_HZ = (0.5, 20_000.0)
@@ -234,17 +235,17 @@ class InstrumentBudget:
         lines = [
             f"floor {self.floor_label}: {_fmt_m(self.floor_rms_m)} rms, top of the chain "
             f"{_fmt_m(self.top_rms_m)} rms ({_band_text(self.rms_band_hz)})",
-            f"feedback off: gap (tip–sample) noise {self.gap_rms_loop_off_m * pm:.3g} pm rms ({self.band_text}) — "
-            f"{'passes' if self.passes_loop_off else 'fails'} the {self.target_m * pm:g} pm target by "
+            f"feedback off: gap (tip–sample) noise {number(self.gap_rms_loop_off_m * pm)} pm rms ({self.band_text}) — "
+            f"{'passes' if self.passes_loop_off else 'fails'} the {number(self.target_m * pm, 6)} pm target by "
             f"{abs(self.margin_db_loop_off):.1f} dB",
         ]
         if self.loop_margins is not None:
             lines.append(
-                f"feedback on: gap (current) noise {self.gap_rms_loop_on_m * pm:.3g} pm rms, false topography "
-                f"{self.topography_rms_m * pm:.3g} pm rms ({self.band_text}) — "
+                f"feedback on: gap (current) noise {number(self.gap_rms_loop_on_m * pm)} pm rms, false topography "
+                f"{number(self.topography_rms_m * pm)} pm rms ({self.band_text}) — "
                 f"{'passes' if self.passes_loop_on else 'fails'} by {abs(self.margin_db_loop_on):.1f} dB; loop crossover "
-                f"{self.loop_margins.crossover_hz:.4g} Hz, phase margin {self.loop_margins.phase_margin_deg:.3g}°, "
-                f"gain margin {self.loop_margins.gain_margin_db:.3g} dB"
+                f"{number(self.loop_margins.crossover_hz, 4)} Hz, phase margin {number(self.loop_margins.phase_margin_deg)}°, "
+                f"gain margin {number(self.loop_margins.gain_margin_db)} dB"
             )
         if math.isfinite(self.validity_limit_hz):
             lines.append(
@@ -262,8 +263,8 @@ def _fmt_m(x: float) -> str:
         return "n/a"
     for scale, unit in ((1e-9, "pm"), (1e-6, "nm")):
         if abs(x) < scale:
-            return f"{x / scale * 1e3:.3g} {unit}"
-    return f"{x * 1e6:.3g} µm"
+            return f"{number(x / scale * 1e3)} {unit}"
+    return f"{number(x * 1e6)} µm"
 
 
 def _band_text(band) -> str:
@@ -271,7 +272,7 @@ def _band_text(band) -> str:
 
 
 def _fmt_hz(f: float) -> str:
-    return f"{f / 1e3:.4g} kHz" if f >= 1e3 else f"{f:.4g} Hz"
+    return f"{number(f / 1e3, 4)} kHz" if f >= 1e3 else f"{number(f, 4)} Hz"
 
 
 def _floor_spectrum(floor, freq_range_hz) -> FloorSpectrum:
@@ -387,7 +388,9 @@ def instrument_budget(
     else:
         band = _range(band_hz)
         if band[0] < lo or band[1] > hi:
-            raise StackValueError("band_hz", band_hz, f"a band within the floor spectrum's {lo:g}–{hi:g} Hz")
+            raise StackValueError(
+                "band_hz", band_hz, f"a band within the floor spectrum's {number(lo, 6)}–{number(hi, 6)} Hz"
+            )
     if rms_band_hz is None:
         valid = spectrum.valid_band_hz or (float(lo), float(hi))  # always set by FloorSpectrum
         rms_band = (max(valid[0], float(lo)), min(valid[1], float(hi)))

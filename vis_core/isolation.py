@@ -15,6 +15,7 @@ from .constants import MAX_FREQUENCY_HZ
 from .errors import StackValueError
 from .stack import Stack
 from .transmissibility import _check_stack, frequency_response, stage_index
+from .wording import number
 
 #: Sampling density of the search for the last crossing [points per decade]; the
 #: natural frequencies are added to the grid, so a resonance is never stepped over.
@@ -77,7 +78,9 @@ def isolation_frequency(stack: Stack, target_db=-120.0, stage=-1) -> float:
     while _db(stack, hi, idx)[0] >= target:
         hi *= 10.0
         if hi > MAX_FREQUENCY_HZ:
-            raise StackValueError("target_db", target_db, f"a target this stack reaches below {MAX_FREQUENCY_HZ:g} Hz")
+            raise StackValueError(
+                "target_db", target_db, f"a target this stack reaches below {number(MAX_FREQUENCY_HZ, 6)} Hz"
+            )
     points = int(np.ceil(np.log10(hi / lo) * _POINTS_PER_DECADE)) + 1
     grid = np.unique(np.concatenate([np.logspace(np.log10(lo), np.log10(hi), points), extra]))
     db = _db(stack, grid, idx)

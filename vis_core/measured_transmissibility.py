@@ -65,7 +65,7 @@ from .spectrum_file import (
 )
 from .stack import Stack
 from .transmissibility import _check_stack, frequency_response
-from .wording import count
+from .wording import count, number
 
 #: Coherence is capped at 1 − COHERENCE_CAP_GAP when turned into a random error: a
 #: coherence of exactly 1 would claim a point with no error at all and take the whole fit.
@@ -377,10 +377,10 @@ def read_transmissibility_csv(
         if f <= 0:
             raise DataFileError(f"frequency must be > 0 Hz, found {cells[0][:40]}", line=lineno, column=name_f)
         if f > _v.MAX_FREQUENCY_HZ:
-            raise DataFileError(f"frequency must be ≤ {_v.MAX_FREQUENCY_HZ:g} Hz", line=lineno, column=name_f)
+            raise DataFileError(f"frequency must be ≤ {number(_v.MAX_FREQUENCY_HZ, 6)} Hz", line=lineno, column=name_f)
         if columns["frequency"] and f <= columns["frequency"][-1]:
             raise DataFileError(
-                f"frequencies must increase strictly: {cells[0][:40]} Hz follows {columns['frequency'][-1]:g} Hz",
+                f"frequencies must increase strictly: {cells[0][:40]} Hz follows {number(columns['frequency'][-1], 6)} Hz",
                 line=lineno,
                 column=name_f,
             )
@@ -594,12 +594,12 @@ def read_transmissibility_uff(
     f, h, lines = f[keep], h[keep], lines[keep]
     if np.any(f <= 0):
         i = int(np.argmax(f <= 0))
-        raise DataFileError(f"frequency must be > 0 Hz, found {f[i]:g}", line=lines[i], column="abscissa")
+        raise DataFileError(f"frequency must be > 0 Hz, found {number(f[i], 6)}", line=lines[i], column="abscissa")
     mag = np.abs(h)
     if np.any(mag <= 0):
         i = int(np.argmax(mag <= 0))
         raise DataFileError(
-            f"magnitude 0 at {f[i]:g} Hz: a transmissibility must be > 0 to be shown in dB",
+            f"magnitude 0 at {number(f[i], 6)} Hz: a transmissibility must be > 0 to be shown in dB",
             line=lines[i],
             column="ordinate",
         )
@@ -621,7 +621,9 @@ def read_transmissibility_uff(
         if np.any(bad):
             i = int(np.argmax(bad))
             raise DataFileError(
-                f"coherence must be within 0–1, found {cv[i]:g} at {cf[i]:g} Hz", line=c_lines[i], column="ordinate"
+                f"coherence must be within 0–1, found {number(cv[i], 6)} at {number(cf[i], 6)} Hz",
+                line=c_lines[i],
+                column="ordinate",
             )
         coh, has_coh = cv, True
         break
@@ -665,7 +667,9 @@ def _uff_values(dset: dict, start: int | None, what: str) -> tuple[np.ndarray, n
     if np.any(np.diff(f) <= 0):
         i = int(np.argmax(np.diff(f) <= 0)) + 1
         raise DataFileError(
-            f"frequencies must increase strictly: {f[i]:g} Hz follows {f[i - 1]:g} Hz", line=lines[i], column="abscissa"
+            f"frequencies must increase strictly: {number(f[i], 6)} Hz follows {number(f[i - 1], 6)} Hz",
+            line=lines[i],
+            column="abscissa",
         )
     return f, h
 
@@ -772,7 +776,7 @@ def simulate_transmissibility_measurement(
         averages=nd,
         label=label,
         source=(
-            f"simulated H1 estimate of {stack!r}, {nd} averages, top-sensor noise {out_db:g} dB re base motion, "
-            f"relative noise {rel_db:g} dB (vis_core.measured_transmissibility)"
+            f"simulated H1 estimate of {stack!r}, {nd} averages, top-sensor noise {number(out_db, 6)} dB re base motion, "
+            f"relative noise {number(rel_db, 6)} dB (vis_core.measured_transmissibility)"
         ),
     )

@@ -67,6 +67,7 @@ from .errors import StackValueError
 from .measured_transmissibility import MeasuredTransmissibility
 from .stack import Stack
 from .transmissibility import _check_stack, frequency_response, stage_index
+from .wording import number
 
 DAMPING_MODELS = ("viscous", "hysteretic")
 _LN10 = np.log(10.0)
@@ -601,8 +602,8 @@ def fit_transmissibility(
     if data[0].size < n_par + 2:
         raise StackValueError(
             "measurement",
-            f"{data[0].size} usable points in {band[0]:g}–{band[1]:g} Hz",
-            f"at least {n_par + 2} points with coherence ≥ {g_min:g} to fit {n_par} parameters",
+            f"{data[0].size} usable points in {number(band[0], 6)}–{number(band[1], 6)} Hz",
+            f"at least {n_par + 2} points with coherence ≥ {number(g_min, 6)} to fit {n_par} parameters",
         )
     known = all(m.averages is not None for m in measurements)
     models = DAMPING_MODELS if damping == "auto" else (damping,)

@@ -46,6 +46,7 @@ from scipy import linalg, optimize, special
 
 from . import validation as _v
 from .errors import StackValueError
+from .wording import number
 
 SUPPORTS = ("free", "simply_supported", "clamped")
 
@@ -107,7 +108,7 @@ def _poisson(value) -> float:
 def _bounded(name: str, value, limit: float) -> float:
     v = _v.positive_scalar(name, value)
     if v > limit:
-        raise StackValueError(name, value, f"a value > 0 and ≤ {limit:g} (SI units)")
+        raise StackValueError(name, value, f"a value > 0 and ≤ {number(limit, 6)} (SI units)")
     return v
 
 
@@ -228,11 +229,11 @@ def _thickness_note(ratio: float) -> str:
         return "thin plate: Kirchhoff theory is accurate (shear and rotary inertia < 2 %)"
     if ratio <= 0.15:
         return (
-            f"moderately thick (h/L = {ratio:.2g}): Kirchhoff theory overestimates the frequency by a few "
+            f"moderately thick (h/L = {number(ratio, 2)}): Kirchhoff theory overestimates the frequency by a few "
             "per cent (Mindlin theory lowers it)"
         )
     return (
-        f"thick block (h/L = {ratio:.2g}): the Kirchhoff value is an upper bound; shear deformation "
+        f"thick block (h/L = {number(ratio, 2)}): the Kirchhoff value is an upper bound; shear deformation "
         "lowers the true first mode noticeably"
     )
 
@@ -262,7 +263,9 @@ def plate_frequency_parameter(
     if r < 1.0:
         r = 1.0 / r
     if r > MAX_ASPECT_RATIO:
-        raise StackValueError("aspect_ratio", aspect_ratio, f"at most {MAX_ASPECT_RATIO:g} (a longer strip is a beam)")
+        raise StackValueError(
+            "aspect_ratio", aspect_ratio, f"at most {number(MAX_ASPECT_RATIO, 6)} (a longer strip is a beam)"
+        )
     return _rect_lambda2(sup, round(r, 12), round(nu, 12))
 
 

@@ -28,6 +28,7 @@ from . import validation as _v
 from .constants import TWO_PI
 from .element import STANDARD_GRAVITY, ElementStatics, IsolationElement, _label, _text, bounded, length
 from .errors import StackValueError
+from .wording import number
 
 DAMPING_FORMS = ("viscous", "hysteretic")
 
@@ -140,7 +141,11 @@ class PneumaticIsolator(IsolationElement):
             use, limit, source, ok = math.nan, "", "", True
         else:
             use = load / self.rated_load_n
-            limit, source, ok = f"load ≤ {self.rated_load_n:g} N (rated)", "the maker's rated payload", use <= 1.0
+            limit, source, ok = (
+                f"load ≤ {number(self.rated_load_n, 6)} N (rated)",
+                "the maker's rated payload",
+                use <= 1.0,
+            )
         return ElementStatics(
             label=self.label,
             kind=self.kind,
@@ -172,6 +177,4 @@ class PneumaticIsolator(IsolationElement):
         }
 
     def describe(self) -> str:
-        return (
-            f"{self.label}: f_n = {self.natural_frequency_hz:g} Hz, Q = {self.quality_factor:g} ({self.damping_form})"
-        )
+        return f"{self.label}: f_n = {number(self.natural_frequency_hz, 6)} Hz, Q = {number(self.quality_factor, 6)} ({self.damping_form})"

@@ -20,6 +20,7 @@ from .element import ValidityLimit, _label, _text, bounded, length
 from .errors import StackValueError
 from .plate_modes import SUPPORTS, FlexuralMode, first_flexural_mode
 from .solids import Solid, as_solid
+from .wording import number
 
 
 class ChainMass:
@@ -40,7 +41,7 @@ class ChainMass:
         return ()
 
     def describe(self) -> str:
-        return f"{self.label}: {self.mass_kg:.4g} kg"
+        return f"{self.label}: {number(self.mass_kg, 4)} kg"
 
 
 @dataclass(frozen=True, eq=False)
@@ -201,7 +202,7 @@ class Plate(ChainMass):
                 mode.frequency_hz,
                 self.label,
                 f"first flexural mode of the {mode.shape} plate ({self.support})",
-                f"Kirchhoff plate, λ² = {mode.frequency_parameter:.5g} ({mode.method}; Leissa 1969); {mode.note}",
+                f"Kirchhoff plate, λ² = {number(mode.frequency_parameter, 5)} ({mode.method}; Leissa 1969); {mode.note}",
             ),
         )
 
@@ -221,7 +222,7 @@ class Plate(ChainMass):
 
     def describe(self) -> str:
         if self.diameter_m is not None:
-            geom = f"⌀{self.diameter_m * 1e3:.4g} mm"
+            geom = f"⌀{number(self.diameter_m * 1e3, 4)} mm"
         else:
-            geom = f"{cast(float, self.length_m) * 1e3:.4g} × {cast(float, self.width_m) * 1e3:.4g} mm"
-        return f"{self.label}: {self.material.name}, {geom} × {self.thickness_m * 1e3:.4g} mm, {self.mass_kg:.4g} kg"
+            geom = f"{number(cast(float, self.length_m) * 1e3, 4)} × {number(cast(float, self.width_m) * 1e3, 4)} mm"
+        return f"{self.label}: {self.material.name}, {geom} × {number(self.thickness_m * 1e3, 4)} mm, {number(self.mass_kg, 4)} kg"

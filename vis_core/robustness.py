@@ -99,6 +99,7 @@ from .floor import FloorSpectrum, criterion_spectrum
 from .head import DEFAULT_HEAD_Q, PAPER_HEAD_F0_HZ
 from .stack import Stack
 from .transmissibility import _check_stack
+from .wording import number
 
 #: Draws per chunk: the unit of seeding and of work sent to a Dask worker. Fixed, so that a
 #: seed always means the same draws.
@@ -150,14 +151,14 @@ class ParameterSpread:
                 raise StackValueError(
                     name,
                     getattr(self, name),
-                    f"a spread ≥ 0 and < {limit:.4g} % for a {self.distribution} distribution "
+                    f"a spread ≥ 0 and < {number(limit, 4)} % for a {self.distribution} distribution "
                     "(every drawn value must stay > 0)",
                 )
             object.__setattr__(self, name, value)
 
     def describe(self) -> str:
         kind = "σ (normal, truncated at ±3σ)" if self.distribution == "normal" else "half-width (uniform)"
-        return f"K ±{self.stiffness_pct:g} %, C/η ±{self.damping_pct:g} % {kind}, each element independently"
+        return f"K ±{number(self.stiffness_pct, 6)} %, C/η ±{number(self.damping_pct, 6)} % {kind}, each element independently"
 
 
 def _chunk_factors(spread: ParameterSpread, seed: int, chunk: int, rows: int, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -326,7 +327,7 @@ def _isolation_frequency(masses, k, c, eta, modes_hz, zeta, level_db):
         hi_u[idx] += np.log(4.0)
         if np.any(hi_u[idx] > np.log(_v.MAX_FREQUENCY_HZ)):
             raise StackValueError(
-                "isolation_db", level_db, f"a level the stacks reach below {_v.MAX_FREQUENCY_HZ:g} Hz"
+                "isolation_db", level_db, f"a level the stacks reach below {number(_v.MAX_FREQUENCY_HZ, 6)} Hz"
             )
         d_hi[idx] = (
             _db(masses[idx] if masses.ndim > 1 else masses, k[idx], c[idx], eta[idx], np.exp(hi_u[idx])[:, None])[:, 0]

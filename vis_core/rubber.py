@@ -14,7 +14,7 @@ from scipy import optimize, signal, stats
 
 from . import validation as _v
 from .errors import StackValueError
-from .wording import count
+from .wording import count, number
 
 
 @dataclass(frozen=True)
@@ -196,7 +196,7 @@ def stiffness_from_load_deflection(
         stderr = float(np.sqrt((f.size - 1) / f.size * np.sum((jack - jack.mean()) ** 2)))
         offset = 0.0 if through_origin else float(d.mean() - f.mean() / k)
         how = (
-            f"errors in both (Deming regression, σ_F = {sf:g} N, σ_δ = {sd:g} m), {origin}; "
+            f"errors in both (Deming regression, σ_F = {number(sf, 6)} N, σ_δ = {number(sd, 6)} m), {origin}; "
             "standard error by the jackknife"
         )
     if not k > 0:
@@ -228,7 +228,7 @@ def damping_from_decay(mass, time, amplitude, initial_amplitude) -> float:
     x = _v.positive_scalar("amplitude", amplitude)
     x0 = _v.positive_scalar("initial_amplitude", initial_amplitude)
     if x >= x0:
-        raise StackValueError("amplitude", amplitude, f"an amplitude below initial_amplitude={x0:g} (a decay)")
+        raise StackValueError("amplitude", amplitude, f"an amplitude below initial_amplitude={number(x0, 6)} (a decay)")
     return float(-(2.0 * m / t) * np.log(x / x0))
 
 

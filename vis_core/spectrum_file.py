@@ -42,6 +42,7 @@ from .floor import (
     THIRD_OCTAVE_BANDWIDTH_RATIO,
     FloorSpectrum,
 )
+from .wording import number, size_and_limit
 
 #: Default upper limit on an uploaded file [bytes]: a 1/3-octave or PSD file of even
 #: 50 000 rows is < 2 MB; beyond that it is not a floor spectrum (and costs memory).
@@ -177,7 +178,8 @@ def _decode(data, max_bytes: int, *, universal: bool = False) -> str:
     else:
         raise DataFileError(f"expected the file's bytes or text, got {type(data).__name__}")
     if len(raw) > max_bytes:
-        raise DataFileError(f"file too large: {len(raw)} bytes, the limit is {max_bytes} bytes")
+        size, limit = size_and_limit(len(raw), max_bytes)
+        raise DataFileError(f"file too large: {size}, the limit is {limit}")
     if not raw.strip():
         raise DataFileError("the file is empty: no data rows")
     form = universal_file_form(raw)
@@ -421,7 +423,7 @@ def read_floor_spectrum(
             raise DataFileError(f"frequency must be > 0 Hz, found {cells[0][:40]}", line=lineno, column=freq_col)
         if freqs and f <= freqs[-1]:
             raise DataFileError(
-                f"frequencies must increase strictly: {cells[0][:40]} Hz follows {freqs[-1]:g} Hz",
+                f"frequencies must increase strictly: {cells[0][:40]} Hz follows {number(freqs[-1], 6)} Hz",
                 line=lineno,
                 column=freq_col,
             )

@@ -46,6 +46,7 @@ from .element import (
 )
 from .errors import StackValueError
 from .solids import Solid, as_solid
+from .wording import number
 
 #: Vacuum permeability μ₀ [H/m] (CODATA 2018: 1.25663706212e-6).
 MU_0 = 1.25663706212e-6
@@ -108,7 +109,7 @@ class CoilSpring(IsolationElement):
         big_d = length("coil_diameter_m", self.coil_diameter_m)
         if big_d <= d:
             raise StackValueError(
-                "coil_diameter_m", self.coil_diameter_m, f"a mean coil diameter > the wire diameter {d:g} m"
+                "coil_diameter_m", self.coil_diameter_m, f"a mean coil diameter > the wire diameter {number(d, 6)} m"
             )
         na = _v.positive_scalar("active_turns", self.active_turns)
         if na > 10_000:
@@ -117,7 +118,7 @@ class CoilSpring(IsolationElement):
         _ = mat.shear_modulus  # raises if the material has neither G nor E
         nt = na + 2.0 if self.total_turns is None else bounded("total_turns", self.total_turns, 10_002, "")
         if nt < na:
-            raise StackValueError("total_turns", self.total_turns, f"at least the active turns ({na:g})")
+            raise StackValueError("total_turns", self.total_turns, f"at least the active turns ({number(na, 6)})")
         if self.loading not in SPRING_LOADINGS:
             raise StackValueError("loading", self.loading, f"one of {SPRING_LOADINGS}")
         for name in ("free_length_m", "max_travel_m"):
@@ -132,7 +133,7 @@ class CoilSpring(IsolationElement):
             )
         if self.free_length_m is not None and self.loading == "compression" and self.free_length_m <= nt * d:
             raise StackValueError(
-                "free_length_m", self.free_length_m, f"a free length > the solid length N_t·d = {nt * d:g} m"
+                "free_length_m", self.free_length_m, f"a free length > the solid length N_t·d = {number(nt * d, 6)} m"
             )
         eta = _v.nonnegative_scalar("loss_factor", self.loss_factor)
         _v.at_most("loss_factor", np.asarray(eta), _v.MAX_LOSS_FACTOR, self.loss_factor, "", "≥ 0")
@@ -215,17 +216,17 @@ class CoilSpring(IsolationElement):
 
     def statics(self, load_n: float) -> ElementStatics:
         base = super().statics(load_n)
-        notes = [f"spring index C = {self.spring_index:.3g}"]
+        notes = [f"spring index C = {number(self.spring_index)}"]
         lo, hi = SPRING_INDEX_RANGE
         if not lo <= self.spring_index <= hi:
-            notes.append(f"outside the recommended {lo:g}–{hi:g} (Shigley Sec. 10-5)")
+            notes.append(f"outside the recommended {number(lo, 6)}–{number(hi, 6)} (Shigley Sec. 10-5)")
         tau = self.shear_stress_pa(base.load_n)
-        notes.append(f"shear stress {tau / 1e6:.3g} MPa")
+        notes.append(f"shear stress {number(tau / 1e6)} MPa")
         uses, limits, sources = [], [], []
         travel = self.travel_m
         if travel is not None:
             uses.append(base.deflection_m / travel)
-            limits.append(f"deflection ≤ {travel * 1e3:.3g} mm travel")
+            limits.append(f"deflection ≤ {number(travel * 1e3)} mm travel")
             sources.append(
                 "given (max_travel_m)"
                 if self.max_travel_m is not None
@@ -233,7 +234,7 @@ class CoilSpring(IsolationElement):
             )
         if self.allowable_shear_stress_pa is not None:
             uses.append(tau / self.allowable_shear_stress_pa)
-            limits.append(f"shear stress ≤ {self.allowable_shear_stress_pa / 1e6:.3g} MPa")
+            limits.append(f"shear stress ≤ {number(self.allowable_shear_stress_pa / 1e6)} MPa")
             sources.append("given (allowable_shear_stress_pa)")
         if not uses:
             notes.append("give free_length_m or max_travel_m to check the travel")
@@ -278,9 +279,9 @@ class CoilSpring(IsolationElement):
 
     def describe(self) -> str:
         return (
-            f"{self.label}: {self.count} × (d = {self.wire_diameter_m * 1e3:.3g} mm, D = "
-            f"{self.coil_diameter_m * 1e3:.3g} mm, N_a = {self.active_turns:g}), K = {self.static_stiffness():.4g} N/m, "
-            f"surge {self.surge_frequency_hz:.4g} Hz"
+            f"{self.label}: {self.count} × (d = {number(self.wire_diameter_m * 1e3)} mm, D = "
+            f"{number(self.coil_diameter_m * 1e3)} mm, N_a = {number(self.active_turns, 6)}), K = {number(self.static_stiffness(), 4)} N/m, "
+            f"surge {number(self.surge_frequency_hz, 4)} Hz"
         )
 
 
@@ -386,8 +387,8 @@ class EddyCurrentDamper(IsolationElement):
             within_limit=True,
             limit_source="",
             note=(
-                f"C = {self.damping:.4g} N·s/m; constant up to the skin-depth frequency "
-                f"{self.skin_depth_frequency_hz:.3g} Hz, lower above (conservative for isolation)"
+                f"C = {number(self.damping, 4)} N·s/m; constant up to the skin-depth frequency "
+                f"{number(self.skin_depth_frequency_hz)} Hz, lower above (conservative for isolation)"
             ),
         )
 
@@ -406,9 +407,7 @@ class EddyCurrentDamper(IsolationElement):
         }
 
     def describe(self) -> str:
-        return (
-            f"{self.label}: C = {self.damping:.4g} N·s/m (B = {self.flux_density_t:g} T, κ = {self.geometry_factor:g})"
-        )
+        return f"{self.label}: C = {number(self.damping, 4)} N·s/m (B = {number(self.flux_density_t, 6)} T, κ = {number(self.geometry_factor, 6)})"
 
 
 def eddy_current_suspension(

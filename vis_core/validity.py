@@ -32,6 +32,7 @@ from .errors import StackValueError
 from .plate_modes import first_flexural_mode
 from .solids import as_solid
 from .stack import Stack
+from .wording import number
 
 #: The default plate proportions: a disc ten times wider than thick.
 DEFAULT_DIAMETER_TO_THICKNESS = 10.0
@@ -60,8 +61,8 @@ def plate_validity(
         mode.frequency_hz,
         label,
         "first bending mode of the plate",
-        f"free {solid.name} disc of {mass_kg:.4g} kg, diameter {ratio:g} × thickness (assumed): "
-        f"h = {h * 1e3:.3g} mm, D = {ratio * h * 1e3:.3g} mm; Kirchhoff plate, Leissa (1969)",
+        f"free {solid.name} disc of {number(mass_kg, 4)} kg, diameter {number(ratio, 6)} × thickness (assumed): "
+        f"h = {number(h * 1e3)} mm, D = {number(ratio * h * 1e3)} mm; Kirchhoff plate, Leissa (1969)",
     )
 
 
@@ -73,7 +74,7 @@ def rubber_validity(label: str = "rubber") -> ValidityLimit:
         limit.frequency_hz,
         label,
         limit.what,
-        f"{limit.formula}; the paper's viton rings (K = 8.12e4 N/m, {ring.element_mass_kg * 1e6:.3g} mg "
+        f"{limit.formula}; the paper's viton rings (K = 8.12e4 N/m, {number(ring.element_mass_kg * 1e6)} mg "
         "each, assumed), as many in parallel as make K",
     )
 

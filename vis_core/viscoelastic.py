@@ -29,7 +29,7 @@ import numpy as np
 from . import validation as _v
 from .constants import TWO_PI
 from .errors import StackValueError
-from .wording import count
+from .wording import count, number
 
 #: Moduli accepted [Pa]: from a very soft gel to a metal.
 MAX_MODULUS_PA = 1e12
@@ -193,7 +193,7 @@ def _relaxed_unrelaxed(relaxed, unrelaxed) -> tuple:
     er = _modulus_value("relaxed_modulus_pa", relaxed)
     eu = _modulus_value("unrelaxed_modulus_pa", unrelaxed)
     if eu < er:
-        raise StackValueError("unrelaxed_modulus_pa", unrelaxed, f"a modulus ≥ relaxed_modulus_pa={er:g} Pa")
+        raise StackValueError("unrelaxed_modulus_pa", unrelaxed, f"a modulus ≥ relaxed_modulus_pa={number(er, 6)} Pa")
     return er, eu
 
 

@@ -9,6 +9,8 @@ and a count agrees with its noun ("1 pair", "2 pairs").
 * :func:`exact` - ``x`` as read, every digit it has (up to 15): 123456789, 2.5, 1×10⁹ (for a
   refused value, which the message must not round into a valid one).
 * :func:`count` - "1 load–deflection pair", "3 load–deflection pairs".
+* :func:`data_size`, :func:`byte_count`, :func:`size_and_limit` - "2.1 MB", "2,000,000 bytes" (a file
+  too large and its limit).
 """
 
 from __future__ import annotations
@@ -68,3 +70,27 @@ def count(n: int, singular: str, plural: str | None = None) -> str:
     noun gives its own: count(1, 'load–deflection pair'))."""
     word = singular if n == 1 else (plural or f"{singular}s")
     return f"{n} {word}"
+
+
+def byte_count(n: int) -> str:
+    """Bytes counted in full, grouped as the page writes its bounds: '1 byte', '2,000,000 bytes'."""
+    return count(int(n), "byte").replace(str(int(n)), f"{int(n):,}", 1)
+
+
+def data_size(n: int) -> str:
+    """A file's size as people write it: '512 bytes', '1.5 kB', '2.1 MB', '1.2 GB' (decimal units,
+    as file managers show them; 3 significant digits)."""
+    n = int(n)
+    if n < 1000:
+        return byte_count(n)
+    for unit, scale in (("kB", 1e3), ("MB", 1e6), ("GB", 1e9), ("TB", 1e12)):
+        if round(float(f"{n / scale:.3g}")) < 1000 or unit == "TB":  # 999,999 bytes is 1 MB, not 1000 kB
+            return f"{number(n / scale)} {unit}"
+    raise AssertionError("unreachable")
+
+
+def size_and_limit(size: int, limit: int) -> tuple[str, str]:
+    """A refused file's size and the limit it broke, each as :func:`data_size` unless the two would
+    read the same ('2 MB' and '2 MB' for 2,000,001 against 2,000,000 bytes): then in full bytes."""
+    a, b = data_size(size), data_size(limit)
+    return (a, b) if a != b else (byte_count(size), byte_count(limit))

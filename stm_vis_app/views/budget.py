@@ -26,7 +26,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import a11y, results, wording
-from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
+from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, watch_upload
 from stm_vis_app.floor_inputs import QUANTITIES, FloorInputs, floor_of
 from stm_vis_app.safety import safe
 from stm_vis_app.views.legends import PlotKey
@@ -71,10 +71,10 @@ def fmt_len(x_m: float) -> str:
     """A displacement with a readable SI prefix."""
     if not math.isfinite(x_m):
         return "—"
-    for unit, scale in (("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9), ("pm", 1e-12), ("fm", 1e-15)):
-        if abs(x_m) >= scale:
-            return f"{x_m / scale:.3g} {unit}"
-    return f"{x_m / 1e-15:.3g} fm"
+    for unit, scale in (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9), ("pm", 1e-12), ("fm", 1e-15)):
+        if abs(x_m) >= scale:  # an undamped stack's gap can reach metres: '2.78 m', never '2.78e+03 mm'
+            return f"{wording.number(x_m / scale)} {unit}"
+    return f"{wording.number(x_m / 1e-15)} fm"
 
 
 def fmt_hz(x: float) -> str:
@@ -117,13 +117,13 @@ def verdict_cards(r) -> list:
     """The budget verdict's (label, value) cards for a :class:`BudgetResult`: one list for the
     Floor-to-tip tab and the report, so that both show the same numbers."""
     b, need, inp = r.budget, r.need, r.inputs
-    band = f"{b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz"
+    band = f"{wording.number(b.rms_band_hz[0], 6)}–{wording.number(b.rms_band_hz[1], 6)} Hz"
     return [
-        ("gap rms", fmt_len(b.gap_rms)), ("target", f"{inp.target_pm:g} pm"), ("margin", f"{b.margin_db:+.1f} dB"),
+        ("gap rms", fmt_len(b.gap_rms)), ("target", f"{wording.number(inp.target_pm, 6)} pm"), ("margin", wording.db(b.margin_db)),
         (f"floor rms, {band}", fmt_len(b.floor_rms)),
         (f"stack-top rms, {band}", fmt_len(b.top_rms)),
         ("most gap noise at", fmt_hz(b.dominant_frequency_hz)),
-        (f"lowest head f0 for {inp.target_pm:g} pm (Q {inp.head_q:g})", fmt_hz(need.f0_min_hz)),
+        (f"lowest head f0 for {wording.number(inp.target_pm, 6)} pm (Q {wording.number(inp.head_q, 6)})", fmt_hz(need.f0_min_hz)),
     ]
 
 
@@ -223,7 +223,7 @@ def compute_budget(inp: BudgetInputs) -> BudgetResult:
 def _criterion_options() -> dict:
     """Name and level only: with the description too, the closed box cut it off at any width (the
     chosen criterion's description is the note under the box, :func:`criterion_note`)."""
-    return {f"{c.name}: {c.velocity_rms * 1e6:g} µm/s": name for name, c in vc.FLOOR_CRITERIA.items()}
+    return {f"{c.name}: {wording.number(c.velocity_rms * 1e6, 6)} µm/s": name for name, c in vc.FLOOR_CRITERIA.items()}
 
 
 def criterion_note(name: str) -> str:
@@ -286,14 +286,10 @@ class BudgetInputsView(View):
             entry_binding(self.head_f0, s, "head_f0_hz"), entry_binding(self.head_q, s, "head_q"),
             entry_binding(self.target, s, "target_pm"),
         ]
-        self.upload.param.watch(safe(s, self._on_upload, "reading the floor file"), "value")
+        watch_upload(self.upload, safe(s, s.load_file, "reading the floor file"))
         self.example.on_click(safe(s, lambda e: load_worked_example(self.state), "loading the worked example"))
         self._watcher = s.param.watch(lambda *e: self.message.show(s.error), ["error", "error_count"])
         self._render_file_info()
-
-    def _on_upload(self, event) -> None:
-        if event.new is not None:
-            self.inputs_part.load_file(event.new, self.upload.filename)
 
     def draw(self, _inputs) -> None:
         for b in self.bindings:
@@ -312,7 +308,7 @@ class BudgetInputsView(View):
                                      "<code># quantity:</code>, <code># kind:</code> comment lines also work.</div>")
             return
         lines = [f"file:  {s.file_name}", f"label: {sp.label}", f"read:  {sp.source}",
-                 f"rows:  {sp.freq_hz.size}, {sp.freq_hz[0]:g}–{sp.freq_hz[-1]:g} Hz"]
+                 f"rows:  {sp.freq_hz.size}, {wording.number(sp.freq_hz[0], 6)}–{wording.number(sp.freq_hz[-1], 6)} Hz"]
         lines += [f"# {n}" for n in sp.notes[:8]]
         self.file_info.object = "<div class='fileinfo'>" + esc("\n".join(lines)) + "</div>"
 
@@ -453,7 +449,7 @@ class BudgetView(View):
             f"data-margin-db='{b.margin_db:.4f}' data-floor='{esc(floor.label)}'>"
             f"<div class='verdict'><div class='big {cls}'>{word}</div><div class='cards'>{card_html}</div></div>"
             f"<div class='note' style='margin-top:6px'>Floor: <b>{esc(floor.label)}</b>; head f0 = {fmt_hz(inp.head_f0_hz)}, "
-            f"Q = {inp.head_q:g}; design: {esc(design)}.</div>{warn}</div>"
+            f"Q = {wording.number(inp.head_q, 6)}; design: {esc(design)}.</div>{warn}</div>"
         )
 
     def _render_fig6(self, r: BudgetResult) -> None:
@@ -468,10 +464,10 @@ class BudgetView(View):
             return f"<span class='{'pass' if gap <= target else 'fail'}'>{fmt_len(gap)}</span>"
 
         rows = "".join([
-            row("stack at 800 Hz", f"{a.stack_db_at_perturbation:.1f} dB", f"{float(resp.stack_db):.1f} dB"),
+            row("stack at 800 Hz", wording.db(a.stack_db_at_perturbation), wording.db(float(resp.stack_db))),
             row("top plate (1 µm floor at 800 Hz)", fmt_len(a.paper_head.top_amplitude_m), fmt_len(float(resp.top_amplitude_m))),
             row("gap with the 10× rule's 8 kHz head", verdict(a.paper_head.gap_amplitude_m), verdict(float(resp.gap_amplitude_m))),
-            row(f"lowest head f0 keeping the gap ≤ {inp.target_pm:g} pm (Q {q:g})",
+            row(f"lowest head f0 keeping the gap ≤ {wording.number(inp.target_pm, 6)} pm (Q {wording.number(q, 6)})",
                 fmt_hz(a.requirement.f0_min_hz), fmt_hz(float(req.f0_min_hz))),
         ])
         self.fig6.object = (

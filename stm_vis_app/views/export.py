@@ -16,6 +16,7 @@ import numpy as np
 import panel as pn
 
 from stm_vis_app import a11y, persistence, results
+from stm_vis_app.bindings import watch_upload
 from stm_vis_app.safety import report as report_error
 from stm_vis_app.safety import safe
 from stm_vis_app.session_state import Reads
@@ -105,7 +106,7 @@ class ExportView:
         self.upload = pn.widgets.FileInput(accept=".json,application/json", css_classes=["upload-design-json"],
                                            sizing_mode="stretch_width", margin=(2, 8), multiple=False,
                                            **a11y.hidden_label("Load a design (JSON)"))
-        self.upload.param.watch(safe(d, self._on_upload, "loading the design file"), "value")
+        watch_upload(self.upload, safe(d, self._on_upload, "loading the design file"))
 
     @staticmethod
     def _report_file(state):
@@ -129,13 +130,11 @@ class ExportView:
 
         return report_file
 
-    def _on_upload(self, event) -> None:
-        if event.new is None:
-            return
+    def _on_upload(self, data: bytes, filename: str | None) -> None:
         from stm_vis_app.coerce import clip_text
 
-        name = clip_text(self.upload.filename or "design file")
-        persistence.load_json(self.state, event.new, source=f"File {name!r}")
+        name = clip_text(filename or "design file")
+        persistence.load_json(self.state, data, source=f"File {name!r}")
 
     def panel(self) -> pn.Column:
         return pn.Column(

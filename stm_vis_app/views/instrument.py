@@ -28,7 +28,7 @@ from bokeh.models import ColumnDataSource, HoverTool, Label, LegendItem, Range1d
 from bokeh.plotting import figure
 
 import vis_core as vc
-from stm_vis_app import a11y
+from stm_vis_app import a11y, wording
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, refused_field
 from stm_vis_app.coerce import InputError, entry_text, round_sig
 from stm_vis_app.floor_inputs import FloorInputs, floor_of
@@ -497,9 +497,9 @@ class InstrumentView(View):
         if on:
             cards += [(f"gap (current), feedback on ({band})", f"{b.gap_rms_loop_on_m * 1e12:.3g} pm rms"),
                       (f"false topography ({band})", f"{b.topography_rms_m * 1e12:.3g} pm rms")]
-        cards += [("target", f"{inp.target_pm:g} pm"),
-                  (f"floor rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.floor_rms_m)),
-                  (f"chain-top rms, {b.rms_band_hz[0]:g}–{b.rms_band_hz[1]:g} Hz", fmt_len(b.top_rms_m))]
+        cards += [("target", f"{wording.number(inp.target_pm, 6)} pm"),
+                  (f"floor rms, {wording.number(b.rms_band_hz[0], 6)}–{wording.number(b.rms_band_hz[1], 6)} Hz", fmt_len(b.floor_rms_m)),
+                  (f"chain-top rms, {wording.number(b.rms_band_hz[0], 6)}–{wording.number(b.rms_band_hz[1], 6)} Hz", fmt_len(b.top_rms_m))]
         card_html = cards_html(cards)
         fv = b.validity_limit_hz
         validity = (f"Lumped model trusted below <b>{fmt_hz(fv)}</b> ({esc(b.validity_limit_what)}): "
@@ -515,7 +515,7 @@ class InstrumentView(View):
             f"data-validity-hz='{fv:.6g}' data-nodes='{chain.n}'>"
             f"<div class='verdict'><div class='big {cls}'>{word}</div><div class='cards'>{card_html}</div></div>"
             f"<div class='note' style='margin-top:6px'>Floor <b>{esc(b.floor_label)}</b>; head f0 = {fmt_hz(b.head_f0_hz)}, "
-            f"Q = {b.head_q:g}; chain: {chain.n} masses, {chain.total_mass_kg:.4g} kg. {loop_note}{validity}</div>{warn}</div>")
+            f"Q = {wording.number(b.head_q, 6)}; chain: {chain.n} masses, {chain.total_mass_kg:.4g} kg. {loop_note}{validity}</div>{warn}</div>")
 
     def _render_statics(self, r: InstrumentResult) -> None:
         st = r.budget.statics

@@ -100,9 +100,9 @@ def _tolerance(claim) -> str:
     """' (±15 %)' / ' (±5 Hz)': how closely the paper states the value, as used for 'agrees'."""
     parts = []
     if claim.tolerance_rel is not None:
-        parts.append(f"±{100 * claim.tolerance_rel:g} %")
+        parts.append(f"±{wording.number(100 * claim.tolerance_rel, 6)} %")
     if claim.tolerance_abs is not None:
-        parts.append(f"±{claim.tolerance_abs:g} {claim.unit}".strip())
+        parts.append(f"±{wording.number(claim.tolerance_abs, 6)} {claim.unit}".strip())
     return f" ({' or '.join(parts)})" if parts else ""
 
 

@@ -21,7 +21,7 @@ from bokeh.plotting import figure
 
 import vis_core as vc
 from stm_vis_app import a11y, coerce, wording
-from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
+from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry, watch_upload
 from stm_vis_app.compat import on_click
 from stm_vis_app.measured_inputs import DAMPING_CHOICES, DISTRIBUTIONS, MeasuredInputs
 from stm_vis_app.safety import safe
@@ -125,10 +125,9 @@ class MeasuredView(View):
                                       margin=(4, 8))
         self.mc_summary = pn.pane.HTML("", css_classes=["measured-mc-summary"], stylesheets=[CSS],
                                        sizing_mode="stretch_width", margin=(4, 8))
-        self.csv_upload.param.watch(safe(p, lambda e: e.new is not None and p.load_file(e.new, self.csv_upload.filename, "csv"),
-                                         "reading the transmissibility file"), "value")
-        self.uff_upload.param.watch(safe(p, lambda e: e.new is not None and p.load_file(e.new, self.uff_upload.filename, "uff"),
-                                         "reading the universal file"), "value")
+        watch_upload(self.csv_upload, safe(p, lambda data, name: p.load_file(data, name, "csv"),
+                                           "reading the transmissibility file"))
+        watch_upload(self.uff_upload, safe(p, lambda data, name: p.load_file(data, name, "uff"), "reading the universal file"))
         on_click(self.session, self.use, p, self.use_fit, "using the fitted values")
         self.remove = w.Button(label="Remove the measurement", disabled=p.measurement is None,
                                css_classes=["btn-remove-measurement"], **box)
@@ -213,7 +212,7 @@ class MeasuredView(View):
         rows.append("<tr><th>parameter</th><th>value ± standard error (95 % interval)</th></tr>")
         for rec in fit.to_records():
             unit = html.escape("" if rec["unit"] in (None, "-") else rec["unit"])  # a loss factor has no unit
-            rows.append(f"<tr><td>{html.escape(rec['name'])}</td><td class='num'>{num(rec['value'], 4)} ± {num(rec['stderr'], 2)} {unit}"
+            rows.append(f"<tr><td>{html.escape(wording.fit_parameter(rec['name']))}</td><td class='num'>{num(rec['value'], 4)} ± {num(rec['stderr'], 2)} {unit}"
                         f" ({num(rec['ci_low'], 4)} to {num(rec['ci_high'], 4)})</td></tr>")
         sel = fit.selection
         if sel is not None:
@@ -241,7 +240,7 @@ class MeasuredView(View):
                 f"<tr><td>Monte Carlo around {centre}</td><td>{mc.draws} draws, {html.escape(mc.spread.describe())}</td></tr>"
                 f"<tr><td>P(meets {html.escape(mc.requirement)})</td><td class='num' style='width:45%'>{100 * mc.probability:.1f} % ± "
                 f"{100 * mc.probability_stderr:.1f} % (95 %: {100 * lo:.1f}–{100 * hi:.1f} %)</td></tr>"
-                f"<tr><td>isolation frequency at {mc.isolation_db:g} dB: 5 / 50 / 95 %</td><td class='num'>"
+                f"<tr><td>isolation frequency at {wording.target_label(mc.isolation_db)}: 5 / 50 / 95 %</td><td class='num'>"
                 f"{num(q[0], 4)} / {num(q[1], 4)} / {num(q[2], 4)} Hz</td></tr></table></div>")
 
     def panel(self) -> pn.Row:

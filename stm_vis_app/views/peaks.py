@@ -18,7 +18,7 @@ from bokeh.models import ColumnDataSource, HoverTool, Legend, LegendItem
 from bokeh.plotting import figure
 
 import vis_core as vc
-from stm_vis_app import results
+from stm_vis_app import results, wording
 from stm_vis_app.view_settings import TREND_NK, log_grid
 from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.registry import View, register_view
@@ -92,7 +92,7 @@ def paper_rows() -> list[dict]:
         c = r.claim
         rows.append({
             "quantity": c.quantity,
-            "paper (Eq. 8)": "" if c.paper_value is None else f"{c.paper_value:g} {c.unit}".strip(),
+            "paper (Eq. 8)": "" if c.paper_value is None else f"{wording.number(c.paper_value, 6)} {c.unit}".strip(),
             "ours (paper's design)": "" if r.ours is None else f"{r.ours:.4g} {c.unit}".strip(),
             "agrees": {True: "yes", False: "no", None: "—"}[r.agrees],
             "why they differ / note": c.note,
@@ -104,10 +104,10 @@ def current_rows(trend) -> list[dict]:
     rows = []
     for i, (c, fit) in enumerate(zip(trend.dampings, trend.fits)):
         if fit is None:
-            rows.append({"line": ROMAN[i], "C [N·s/m]": f"{c:g}", "a [Hz·(N/m)^-b]": "no peak", "b": "", "R²": "",
+            rows.append({"line": ROMAN[i], "C [N·s/m]": f"{wording.number(c, 6)}", "a [Hz·(N/m)^-b]": "no peak", "b": "", "R²": "",
                          "M_eq [kg]": "", "peaks": int(np.isfinite(trend.peak_frequencies_hz[i]).sum())})
             continue
-        rows.append({"line": ROMAN[i], "C [N·s/m]": f"{c:g}", "a [Hz·(N/m)^-b]": f"{fit.a:.4g}", "b": f"{fit.b:.4f}",
+        rows.append({"line": ROMAN[i], "C [N·s/m]": f"{wording.number(c, 6)}", "a [Hz·(N/m)^-b]": f"{fit.a:.4g}", "b": f"{fit.b:.4f}",
                      "R²": f"{fit.r_squared:.4f}", "M_eq [kg]": f"{fit.equivalent_mass_kg:.3g}",
                      "peaks": int(fit.n_points)})
     return rows
@@ -173,7 +173,7 @@ class PeaksView(View):
                 self.fit_src[i].data = dict(k=kfit, f=fit.a * kfit ** fit.b) if good else empty
                 self.points[i].visible = self.lines[i].visible = True
                 c = trend.dampings[i]
-                label = f"{ROMAN[i]}: C = {c:g}: f = {fit.a:.3g}·K^{fit.b:.3f}" if good else f"{ROMAN[i]}: C = {c:g}: no peak"
+                label = f"{ROMAN[i]}: C = {wording.number(c, 6)}: f = {fit.a:.3g}·K^{fit.b:.3f}" if good else f"{ROMAN[i]}: C = {wording.number(c, 6)}: no peak"
                 self.legend_items[i].update(label=value(label), visible=True)
             elif self.points[i].visible:
                 self.point_src[i].data = empty

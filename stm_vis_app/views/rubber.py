@@ -24,7 +24,7 @@ from bokeh.plotting import figure
 
 from stm_vis_app import a11y, coerce
 from stm_vis_app import measurement_files as mf
-from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry
+from stm_vis_app.bindings import close_all, entry_binding, field_binding, number_entry, watch_upload
 from stm_vis_app.compat import on_click
 from stm_vis_app.rubber_inputs import FROM_HEADER, RubberInputs
 from stm_vis_app.safety import safe
@@ -95,10 +95,8 @@ class RubberView(View):
                          field_binding(self.through_origin, r, "through_origin"), field_binding(self.time_unit, r, "time_unit"),
                          entry_binding(self.ring_mass, r, "ring_mass"), field_binding(self.damping_model, r, "damping_model")]
         self._build_figures()
-        self.load_upload.param.watch(safe(r, lambda e: e.new is not None and r.load_file(e.new, self.load_upload.filename),
-                                          "reading the force–deflection file"), "value")
-        self.ring_upload.param.watch(safe(r, lambda e: e.new is not None and r.ring_file(e.new, self.ring_upload.filename),
-                                          "reading the ring-down file"), "value")
+        watch_upload(self.load_upload, safe(r, r.load_file, "reading the force–deflection file"))
+        watch_upload(self.ring_upload, safe(r, r.ring_file, "reading the ring-down file"))
         on_click(self.session, self.use, r, lambda: use_in_design(self.state), "using the measured rubber")
         self._watcher = r.param.watch(lambda *e: self.message.show(r.error), ["error", "error_count"])
 

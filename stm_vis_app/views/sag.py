@@ -71,7 +71,7 @@ def sag_notes(r: SagResult) -> tuple[str, str]:
                                 total_m=r.total_m)
     if r.strains is None:
         text += (" The linear-range check needs the rubber's geometry: enter its unloaded height h (the paper's "
-                 f"toroidal viton rings have a {PAPER_RING_CROSS_SECTION_MM:g} mm cross-section).")
+                 f"toroidal viton rings have a {wording.number(PAPER_RING_CROSS_SECTION_MM, 6)} mm cross-section).")
         return text, ""
     worst = int(np.argmax(r.strains))
     warning = wording.strain_verdict(worst_strain=float(r.strains[worst]), worst_element=worst + 1,
@@ -103,7 +103,7 @@ class StaticSagView(View):
         super().__init__(session)
         part = self.part = self.state.sag
         self.height = number_entry(part.rubber_height_mm, label="unloaded rubber height h [mm] (blank: not known)",
-                                   placeholder=f"e.g. {PAPER_RING_CROSS_SECTION_MM:g} for the paper's rings",
+                                   placeholder=f"e.g. {wording.number(PAPER_RING_CROSS_SECTION_MM, 6)} for the paper's rings",
                                    css_classes=["ctl-rubber-height"], width=300, margin=(2, 8))
         self.bindings = [entry_binding(self.height, part, "rubber_height_mm")]
         self.table = pn.pane.HTML("", css_classes=["table-sag"], stylesheets=[TABLE_CSS], sizing_mode="stretch_width")

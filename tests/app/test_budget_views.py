@@ -199,7 +199,7 @@ def test_bad_file_is_refused_and_nothing_is_half_read(view, body, words):
 def test_oversized_file_refused_before_parsing(view):
     body = b"frequency_Hz, velocity_um/s_rms\n" + b"1, 1\n" * (MAX_FLOOR_FILE_BYTES // 5 + 10)
     assert not view.inputs.load_file(body, "huge.csv")
-    assert "limit" in view.inputs.error and str(MAX_FLOOR_FILE_BYTES) in view.inputs.error
+    assert "limit" in view.inputs.error and f"{MAX_FLOOR_FILE_BYTES:,} bytes" in view.inputs.error  # just over: in full
 
 
 def test_markup_in_file_name_and_header_is_inert(view):

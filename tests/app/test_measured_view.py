@@ -130,7 +130,7 @@ def test_an_oversized_file_is_refused_unread(tab):
     from stm_vis_app import limits
 
     assert not part.load_file(b"1" * (limits.MAX_UPLOAD_BYTES + 1), "big.csv", "csv")
-    assert f"the limit is {limits.MAX_UPLOAD_BYTES} bytes" in part.error
+    assert f"the limit is {limits.MAX_UPLOAD_BYTES:,} bytes" in part.error  # 1 byte over: counted in full
 
 
 def test_settings_are_in_the_link_and_come_back():
@@ -256,7 +256,7 @@ def test_an_embedded_measurement_is_bounded_like_an_upload(tab):
     persistence.load_json(p.state, json.dumps(doc))
     assert part.measurement is None
     assert "big.csv" in p.state.design.error and "could not be read" in p.state.design.error
-    assert f"the limit is {limits.MAX_UPLOAD_BYTES} bytes" in part.error
+    assert f"the limit is {limits.MAX_UPLOAD_BYTES:,} bytes" in part.error  # 1 byte over: counted in full
 
 
 def test_a_file_that_is_not_utf8_is_saved_byte_for_byte():
@@ -313,7 +313,7 @@ def test_a_link_cannot_inflate_a_file_beyond_the_upload_limit():
     q = Page(query=f"m_name=bomb.csv&m_file={bomb}")
     try:
         assert q.state.measured.measurement is None
-        assert f"a file of at most {limits.MAX_UPLOAD_BYTES} bytes" in q.state.design.error
+        assert f"a file of at most {limits.MAX_UPLOAD_BYTES:,} bytes" in q.state.design.error
     finally:
         q.close()
     q = Page(query="m_name=x.csv&m_file=%25%25not-base64")

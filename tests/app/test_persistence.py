@@ -152,7 +152,7 @@ def test_oversized_design_file_is_refused_before_parsing():
     budget = persistence.MAX_DESIGN_FILE_BYTES
     assert budget == 5 * limits.MAX_UPLOAD_BYTES  # four embedded files at most, one as base64
     assert not persistence.load_json(s, b" " * (budget + 1), source="File 'big.json'")
-    assert "big.json" in s.design.error and str(budget) in s.design.error
+    assert "big.json" in s.design.error and f"{budget:,} bytes" in s.design.error  # just over: in full
 
 
 def _edit_chain(state, item: int, field: str, value: float) -> str:
@@ -230,7 +230,7 @@ def test_a_small_chain_token_cannot_inflate_into_a_large_one():
     bomb = base64.urlsafe_b64encode(zlib.compress(b" " * (4 * MAX_CHAIN_CHARS), 9)).decode().rstrip("=")
     assert len(bomb) <= persistence.MAX_LINK_CHAIN_CHARS  # small in the link, four times the limit inflated
     bad = persistence.apply_query(SessionState(), f"{persistence.LINK_CHAIN_KEY}={bomb}")
-    assert len(bad) == 1 and f"a chain of at most {MAX_CHAIN_CHARS} bytes" in bad[0], bad
+    assert len(bad) == 1 and f"a chain of at most {MAX_CHAIN_CHARS:,} bytes" in bad[0], bad
 
 
 def test_a_valid_token_of_a_bad_chain_is_refused_by_the_chain_check():

@@ -145,7 +145,7 @@ def test_several_rubbers_are_the_single_searches_side_by_side():
     rec = both.to_records()[i]
     assert rec["rubber"] == rubbers[1].name and rec["n_stages"] == both.n_stages[i]
     assert ds.design_search(rubbers[0], None, lim).to_records()[0]["rubber"] == rubbers[0].name
-    assert ds.rubber_label(ds.RubberProperties(2e4, 1.0)) == "K 2e+04 N/m, C 1 N·s/m, η 0"
+    assert ds.rubber_label(ds.RubberProperties(2e4, 1.0)) == "K 20000 N/m, C 1 N·s/m, η 0"  # no 2e+04
     seen = []
     ds.design_search(rubbers, None, lim, progress=lambda done, total: seen.append((done, total)))
     assert seen[-1] == (len(both), len(both)) and all(b[0] > a[0] for a, b in zip(seen, seen[1:]))

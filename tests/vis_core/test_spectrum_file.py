@@ -150,7 +150,7 @@ def test_wrong_number_of_columns_and_bad_header():
 def test_too_large():
     big = GOOD + "".join(f"{100 + i}, 1\n" for i in range(1000))
     e = _err(big, max_bytes=1000)
-    assert "too large" in str(e) and "1000" in str(e)
+    assert "too large" in str(e) and "the limit is 1 kB" in str(e)  # 1000 bytes as people write it
     assert isinstance(read_floor_spectrum(big), FloorSpectrum)  # under the 2 MB default
     with pytest.raises(StackValueError, match="max_bytes"):
         read_floor_spectrum(GOOD, max_bytes=0)

@@ -1,0 +1,60 @@
+"""Odd cases walked in a real browser: an empty file chosen in an upload (Panel gives its content
+as None, the value of "no file", so the page once said nothing), and the greyed uniform boxes in
+per-stage mode, which say what the stage table holds (they kept the last uniform value: K 81000
+beside a table of 81200). Screenshots go to test-artifacts/ to be looked at."""
+
+from __future__ import annotations
+
+import pytest
+
+from stm_vis_testkit import browser as bh
+from tests.browser.test_browser_measured import text_of, wait_until
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.mark.parametrize(("tab", "upload", "message"), [
+    ("measured", "upload-transmissibility-csv", "msg-measured"), ("budget", "upload-floor-csv", "msg-floor"),
+], ids=["measured", "floor"])
+def test_an_empty_file_gets_a_message(browser, dashboard_server, tab, upload, message):
+    ctx = bh.new_context(browser, {"width": 1400, "height": 900})
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(60_000)
+        console = bh.ConsoleLog(page)
+        bh.open_dashboard(page, f"{dashboard_server.url}?tab={tab}")
+        page.locator(f".{upload} input[type=file]").first.set_input_files(
+            files=[{"name": "empty.csv", "mimeType": "text/csv", "buffer": b""}])
+        msg = wait_until(lambda: text_of(page, f".{message}").strip(), what="the message about the empty file")
+        assert "empty.csv" in msg and "empty" in msg.replace("empty.csv", ""), msg
+        assert page.locator(f".{message}").first.is_visible()
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.locator(f".{message}").first.screenshot(path=str(bh.ARTIFACTS_DIR / f"empty-file-{tab}.png"))
+        assert console.errors() == [], console.errors()
+    finally:
+        ctx.close()
+
+
+def test_greyed_uniform_boxes_say_what_the_table_holds(browser, dashboard_server):
+    ctx = bh.new_context(browser, {"width": 1400, "height": 900})
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(60_000)
+        bh.open_dashboard(page, dashboard_server.url)
+        bh.wait_for_revision(page, lambda: page.locator(".ctl-mode button", has_text="per stage").first.click())
+        cell = page.locator(".table-stages .tabulator-row").nth(0).locator('.tabulator-cell[tabulator-field="K [N/m]"]')
+        cell.click()
+        box = page.locator(".table-stages .tabulator-cell input").first
+        box.fill("81200")
+        bh.wait_for_revision(page, lambda: box.press("Enter"))
+        wait_until(lambda: bh.entry_value(page, "ctl-k-entry") == "81000 .. 81200", 30, "the K box's range")
+        assert bh.entry_input(page, "ctl-k-entry").is_disabled()  # greyed, and not editable
+        assert bh.entry_value(page, "ctl-mass-entry") == "0.03"  # every stage agrees: the table's value
+        page.mouse.move(5, 5)
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / "per-stage-greyed-boxes.png"))
+        bh.wait_for_revision(page, lambda: page.locator(".ctl-mode button", has_text="uniform").first.click())
+        wait_until(lambda: bh.entry_value(page, "ctl-k-entry") == "81000", 30, "the uniform K again")
+        assert not bh.entry_input(page, "ctl-k-entry").is_disabled()
+    finally:
+        ctx.close()
