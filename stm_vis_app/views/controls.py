@@ -171,19 +171,19 @@ def table_frame(design) -> pd.DataFrame:
     return df.astype({c: object for c in TABLE_COLUMNS})
 
 
-#: Between the lowest and the highest per-stage value in a greyed uniform box ("0.03 .. 0.3"): two
-#: dots, not a dash, so that no end can be read as a negative number or an exponent's sign.
-RANGE_SEP = " .. "
+#: What a greyed uniform box says when the stages differ. A range ("81000 .. 81200") was tried and
+#: looked at: the 110 px box holds about 11 characters and cut it to "81000 .. 812"; the table with
+#: every stage's value is right below the boxes.
+DIFFERS = "per stage"
 
 
 def stage_values_text(values) -> str:
     """What a greyed uniform box says in per-stage mode: the table's value when every stage has the
-    same one ('81200'), else the range the table spans ('81000 .. 81200'). The box never keeps
-    the last uniform value, which the stack no longer uses (the uniform K read 81000 beside a table
-    of 81200)."""
+    same one ('81200'), else 'per stage'. The box never keeps the last uniform value, which the
+    stack no longer uses (the uniform K read 81000 beside a table of 81200)."""
     values = [float(x) for x in values]
     lo, hi = min(values), max(values)
-    return entry_text(lo) if lo == hi else f"{entry_text(lo)}{RANGE_SEP}{entry_text(hi)}"
+    return entry_text(lo) if lo == hi else DIFFERS
 
 
 def csv_numbers(values) -> str:

@@ -1,6 +1,6 @@
 """Odd cases walked in a real browser: an empty file chosen in an upload (Panel gives its content
 as None, the value of "no file", so the page once said nothing), and the greyed uniform boxes in
-per-stage mode, which say what the stage table holds (they kept the last uniform value: K 81000
+per-stage mode, which say what the stage table holds (its value, or 'per stage') (they kept the last uniform value: K 81000
 beside a table of 81200). Screenshots go to test-artifacts/ to be looked at."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 
 from stm_vis_testkit import browser as bh
-from tests.browser.test_browser_measured import text_of, wait_until
+from tests.browser.test_browser_measured import wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -25,7 +25,8 @@ def test_an_empty_file_gets_a_message(browser, dashboard_server, tab, upload, me
         bh.open_dashboard(page, f"{dashboard_server.url}?tab={tab}")
         page.locator(f".{upload} input[type=file]").first.set_input_files(
             files=[{"name": "empty.csv", "mimeType": "text/csv", "buffer": b""}])
-        msg = wait_until(lambda: text_of(page, f".{message}").strip(), what="the message about the empty file")
+        msg = wait_until(lambda: "empty.csv" in bh.pane_text(page, f".{message}") and bh.pane_text(page, f".{message}"),
+                         what="the message about the empty file")
         assert "empty.csv" in msg and "empty" in msg.replace("empty.csv", ""), msg
         assert page.locator(f".{message}").first.is_visible()
         bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
@@ -47,7 +48,7 @@ def test_greyed_uniform_boxes_say_what_the_table_holds(browser, dashboard_server
         box = page.locator(".table-stages .tabulator-cell input").first
         box.fill("81200")
         bh.wait_for_revision(page, lambda: box.press("Enter"))
-        wait_until(lambda: bh.entry_value(page, "ctl-k-entry") == "81000 .. 81200", 30, "the K box's range")
+        wait_until(lambda: bh.entry_value(page, "ctl-k-entry") == "per stage", 30, "the K box's 'per stage'")
         assert bh.entry_input(page, "ctl-k-entry").is_disabled()  # greyed, and not editable
         assert bh.entry_value(page, "ctl-mass-entry") == "0.03"  # every stage agrees: the table's value
         page.mouse.move(5, 5)
