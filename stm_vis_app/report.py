@@ -42,7 +42,7 @@ from stm_vis_app.instrument_inputs import item_title
 from stm_vis_app.session_state import Reads, SessionState
 from stm_vis_app.views import registry
 from stm_vis_app.views.bode import BodeView, _style, bode_inputs, curves_of
-from stm_vis_app.views.budget import BudgetView, budget_inputs, cards_html, compute_budget, fmt_hz, verdict_cards
+from stm_vis_app.views.budget import BudgetView, budget_inputs, cards_html, compute_budget, fmt_hz, gap_passes, verdict_cards
 from stm_vis_app.views.compare import CSS as COMPARE_CSS
 from stm_vis_app.views.compare import CompareView, compare_html, compare_inputs, compare_table
 from stm_vis_app.views.keys import CSS as KEYS_CSS
@@ -251,7 +251,7 @@ def paper_html(state) -> str:
 
 def budget_html(r) -> str:
     b, inp = r.budget, r.inputs
-    ok = bool(b.passes)
+    ok = gap_passes(r)
     card_html = cards_html(verdict_cards(r))
     note = f'<p class="note">⚠ {esc(r.note)}</p>' if r.note else ""
     return (f'<div class="verdict" data-passes="{str(ok).lower()}"><div class="big {"pass" if ok else "fail"}">'

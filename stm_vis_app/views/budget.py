@@ -117,9 +117,11 @@ def verdict_cards(r) -> list:
     """The budget verdict's (label, value) cards for a :class:`BudgetResult`: one list for the
     Floor-to-tip tab and the report, so that both show the same numbers."""
     b, need, inp = r.budget, r.need, r.inputs
+    unbounded = not math.isnan(undamped_resonance_in_band(inp.stack, inp.floor))
     band = f"{wording.number(b.rms_band_hz[0], 6)}–{wording.number(b.rms_band_hz[1], 6)} Hz"
     return [
-        ("gap rms", fmt_len(b.gap_rms)), ("target", f"{wording.number(inp.target_pm, 6)} pm"), ("margin", wording.db(b.margin_db)),
+        ("gap rms", UNBOUNDED if unbounded else fmt_len(b.gap_rms)), ("target", f"{wording.number(inp.target_pm, 6)} pm"),
+        ("margin", "—" if unbounded else wording.db(b.margin_db)),
         (f"floor rms, {band}", fmt_len(b.floor_rms)),
         (f"stack-top rms, {band}", fmt_len(b.top_rms)),
         ("most gap noise at", fmt_hz(b.dominant_frequency_hz)),
@@ -139,6 +141,26 @@ def budget_for(stack: vc.Stack, floor: vc.FloorSpectrum, f0: float, q: float, ta
         b = vc.noise_budget(stack, floor, head_f0_hz=f0, head_q=q, target_m=target_m)
     note = " ".join(str(w.message) for w in caught if issubclass(w.category, RuntimeWarning))
     return b, note
+
+
+def undamped_resonance_in_band(stack: vc.Stack, floor: vc.FloorSpectrum) -> float:
+    """The lowest natural frequency [Hz] of an undamped stack (every C and η 0) inside the floor
+    spectrum's range, or NaN. There |T| is infinite, so the gap rms (the integral of the floor's
+    PSD times |T·H|²) is unbounded: the grid's sum is only where the grid happened to fall (253 mm,
+    or 2.78 m, for the same design on two grids), and the verdict cannot be 'passes'."""
+    if np.any(stack.dampings > 0) or np.any(stack.loss_factors > 0):
+        return math.nan
+    f = np.asarray(vc.natural_frequencies(stack), dtype=float)
+    inside = f[(f >= floor.freq_hz[0]) & (f <= floor.freq_hz[-1])]
+    return float(inside.min()) if inside.size else math.nan
+
+
+def gap_passes(r) -> bool:
+    """The budget's verdict; never 'passes' for an unbounded (undamped) gap."""
+    return bool(r.budget.passes) and math.isnan(undamped_resonance_in_band(r.inputs.stack, r.inputs.floor))
+
+
+UNBOUNDED = "unbounded (undamped)"
 
 
 @lru_cache(maxsize=32)
@@ -437,11 +459,16 @@ class BudgetView(View):
     def _render_verdict(self, r: BudgetResult) -> None:
         b, note, inp = r.budget, r.note, r.inputs
         floor = inp.floor
-        ok = b.passes
+        ok = gap_passes(r)
         word = "PASSES" if ok else "FAILS"
         cls = "pass" if ok else "fail"
         st = inp.stack
         design = design_line(st)
+        f_inf = undamped_resonance_in_band(st, floor)
+        if not math.isnan(f_inf):  # the grid's sum would read as a number
+            note = (f"Undamped (C = 0 and η = 0): at the natural frequency {wording.hz(f_inf)}, inside the floor spectrum, "
+                    f"the stack's gain is infinite, so the gap rms is unbounded; give the rubber a damping C or a loss "
+                    f"factor η. {note}").strip()
         card_html = cards_html(verdict_cards(r))
         warn = f"<div class='note'>⚠ {esc(note)}</div>" if note else ""
         self.verdict.object = (

@@ -22,7 +22,7 @@ import vis_core as vc
 from stm_vis_app import results, wording
 from stm_vis_app.floor_inputs import floor_of
 from stm_vis_app.pins import MAX_PINNED
-from stm_vis_app.views.budget import budget_for
+from stm_vis_app.views.budget import UNBOUNDED, budget_for, undamped_resonance_in_band
 from stm_vis_app.views.registry import View, register_view
 
 #: Frequencies of the attenuation rows [Hz]: 10 and 100 Hz, where building floors move most
@@ -126,6 +126,8 @@ def design_numbers(label: str, stack: vc.Stack, target_db: float, budget: Budget
     if budget is not None:
         b, _note = budget_for(stack, budget.floor, budget.head_f0_hz, budget.head_q, budget.target_pm * 1e-12)
         gap, passes = float(b.gap_rms), bool(b.passes)
+        if not math.isnan(undamped_resonance_in_band(stack, budget.floor)):  # undamped: unbounded
+            gap, passes = math.inf, False
     return DesignNumbers(label, stack, keys, tuple(float(x) for x in top), gap, passes)
 
 
@@ -183,7 +185,7 @@ def table_rows(columns: list[DesignNumbers], target_db: float, budget: BudgetSpe
     if budget is not None:
         rows.append(Row(f"noise budget: {budget.floor.label}, head f0 {wording.hz(budget.head_f0_hz)}, Q {budget.head_q:g}",
                         tuple("" for _ in columns), True))
-        rows.append(row("gap rms", lambda c: _length(c.gap_rms_m)))
+        rows.append(row("gap rms", lambda c: UNBOUNDED if c.gap_rms_m == math.inf else _length(c.gap_rms_m)))
         rows.append(row(f"verdict (target {budget.target_pm:g} pm)",
                         lambda c: "—" if c.passes is None else ("passes" if c.passes else "fails")))
     return rows

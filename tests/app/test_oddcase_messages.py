@@ -116,3 +116,28 @@ def test_a_gap_of_metres_and_a_negative_margin_are_written_as_people_write_them(
     # written '2.78e+03 mm'
     assert fmt_len(2.78) == "2.78 m" and fmt_len(24.4e-12) == "24.4 pm" and fmt_len(7.64e-15) == "7.64 fm"
     assert wording.db(-107.7) == "−107.7 dB"  # the budget's margin with a real minus, as the key strip writes it
+
+
+def test_an_undamped_stack_has_an_unbounded_gap_and_fails(page):
+    """C = 0 and η = 0: the gain is infinite at each natural frequency, so the gap rms over a floor
+    spectrum holding one is unbounded; the grid's sum (253 mm for n = 4, K = 20000 N/m) is no answer."""
+    from stm_vis_app.views.budget import undamped_resonance_in_band
+    from stm_vis_app.views.compare import compare_inputs, compare_table
+
+    page.open_tab("budget")
+    d = page.state.design
+    assert d.submit(n=4, mass=0.03, stiffness=2e4, damping=0.0, loss_factor=0.0)
+    verdict = page.views["budget"].verdict.object
+    assert "FAILS" in verdict and "unbounded (undamped)" in verdict and "data-passes='false'" in verdict, verdict
+    # 2√(K/M)·sin(π/18)/(2π) for n = 4 (the fixed–free chain's first mode): 45.1 Hz
+    assert "at the natural frequency 45.1 Hz, inside the floor spectrum" in verdict, verdict
+    floor = compare_inputs(page.state).budget.floor
+    assert undamped_resonance_in_band(d.stack, floor) == pytest.approx(45.13, abs=0.01)  # the closed form, 4 digits
+    assert page.state.pins.submit(pinned=[{"label": "damped", "stack": vc.Stack.uniform(4, 0.03, 2e4, 5.0).to_dict()}])
+    columns, rows = compare_table(compare_inputs(page.state))
+    gap = next(r for r in rows if r.label == "gap rms").cells
+    assert gap[0] == "unbounded (undamped)" and gap[1].endswith(" pm"), gap  # the damped pin keeps its number
+    verdicts = next(r for r in rows if r.label.startswith("verdict")).cells
+    assert verdicts[0] == "fails"
+    assert d.submit(damping=5.0)  # damped again: a number, and no word of unboundedness
+    assert "unbounded" not in page.views["budget"].verdict.object
