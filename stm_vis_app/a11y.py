@@ -27,4 +27,4 @@ DANGER_BUTTON_CSS = """
 
 def hidden_label(text: str, stylesheets=()) -> dict:
     """Widget keywords giving an input the accessible name ``text`` without a visible label."""
-    return {"name": text, "stylesheets": [*stylesheets, HIDDEN_LABEL_CSS]}
+    return {"label": text, "stylesheets": [*stylesheets, HIDDEN_LABEL_CSS]}

@@ -45,6 +45,9 @@ CSS = """
   .kn-card { min-width: 0; flex: 1 1 0; padding: 3px 7px; }
   .kn-label { font-size: 10.5px; line-height: 1.2; }
   .kn-value { font-size: 15px; }
+  /* a value in words ('unbounded (undamped)', 'not reached'): smaller, and wrapped in its card
+     instead of cut ('unbounded (und' on a phone; '(undamped)' alone is 103 px at 15 px) */
+  .kn-value.kn-words { font-size: 12px; white-space: normal; }
 }
 @media (max-width: 760px) {
   .kn { gap: 4px; flex-wrap: wrap; }
@@ -120,6 +123,11 @@ class KeyInputs:
     freq_range: tuple = (1.0, 1e4)
 
 
+def value_class(text: str) -> str:
+    """The key card value's classes: a value in words (no digit: 'unbounded (undamped)') may wrap."""
+    return "kn-value" if any(ch.isdigit() for ch in text) else "kn-value kn-words"
+
+
 @register_view
 class KeyNumbersView(View):
     """The key strip: first resonance, main peak, isolation frequency, head rule, mass; and, while a
@@ -175,7 +183,7 @@ class KeyNumbersView(View):
             f'<div class="kn-card" title="{html.escape(helptext.key_help(label), quote=True)}">'
             f'<div class="kn-head"><span class="kn-label">{html.escape(label)}</span> <span class="kn-info" tabindex="0" '
             f'role="img" aria-label="{html.escape(helptext.key_help(label), quote=True)}">{INFO_SVG}</span></div>'
-            f'<div class="kn-value">{html.escape(text)}</div>'
+            f'<div class="{value_class(text)}">{html.escape(text)}</div>'
             + (f'<div class="kn-off">{html.escape(off[label])}</div>' if label in off else "") + "</div>"
             for label, text in values.items() if label != "raw"
         )

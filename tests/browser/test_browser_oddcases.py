@@ -59,3 +59,35 @@ def test_greyed_uniform_boxes_say_what_the_table_holds(browser, dashboard_server
         assert not bh.entry_input(page, "ctl-k-entry").is_disabled()
     finally:
         ctx.close()
+
+
+#: [text, scrollWidth, clientWidth, right edge, viewport width] of every key-strip value.
+KEY_VALUES_JS = """() => {
+  const out = [];
+  const walk = (n) => { for (const c of [...(n.shadowRoot ? n.shadowRoot.children : []), ...n.children]) {
+      if (c.classList && c.classList.contains('kn-value')) { const r = c.getBoundingClientRect();
+        out.push([c.innerText, c.scrollWidth, c.clientWidth, r.right, window.innerWidth]); }
+      walk(c); } };
+  walk(document.body);
+  return out;
+}"""
+
+
+@pytest.mark.parametrize(("viewport", "mobile"), [({"width": 390, "height": 844}, True),
+                                                  ({"width": 1024, "height": 768}, False)], ids=["phone", "1024"])
+def test_undamped_key_numbers_are_not_cut(browser, dashboard_server, viewport, mobile):
+    """C = 0: 'unbounded (undamped)' wraps in its key card; on a phone it was cut at 'unbounded (und'."""
+    ctx = bh.new_context(browser, viewport, mobile=mobile)
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(60_000)
+        bh.open_dashboard(page, f"{dashboard_server.url}?C=0")
+        values = wait_until(lambda: [v for v in page.evaluate(KEY_VALUES_JS) if v[0] == "unbounded (undamped)"]
+                            and page.evaluate(KEY_VALUES_JS), 30, "the undamped key numbers")
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / f"undamped-keys-{viewport['width']}.png"))
+        for text, scroll, client, right, width in values:
+            assert scroll <= client + 1, f"{text!r} is cut: {scroll} px of text in {client} px"
+            assert right <= width + 1, f"{text!r} runs off the screen ({right:.0f} > {width} px)"
+    finally:
+        ctx.close()
