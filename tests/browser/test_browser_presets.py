@@ -25,7 +25,10 @@ def controls(page) -> dict:
     """What every control shows, read from the DOM."""
     def num(css):
         text = bh.entry_value(page, css).replace(",", "")
-        return float(text) if text.strip() else None
+        try:
+            return float(text) if text.strip() else None
+        except ValueError:  # a greyed box in per-stage mode says 'per stage' where the stages differ
+            return text
 
     def handles(css):
         return bh.slider_values(page, css)
@@ -133,6 +136,7 @@ def test_fig6_preset_sets_every_control_and_the_table(dashboard):
     c = controls(page)
     assert c["preset"] == "fig6" and c["n"] == 6 and c["n_slider"] == pytest.approx(6)
     assert c["mode"] == "per stage"
+    assert c["M"] == "per stage" and c["K"] == 81200 and c["C"] == 3.5  # the greyed boxes say what the table holds
     assert_view_controls(c, fmin=1, fmax=1e4)
     assert c["stages"] == [4, 5], c  # "Responses of the fourth and fifth stages are also shown"
     assert c["compare"] == "off"
