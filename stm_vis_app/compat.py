@@ -28,6 +28,22 @@ the page's callback, and the change never reaches the browser: a search said "Se
 forever. Running the handler in a next-tick callback is right on every Panel (Bokeh always runs
 those with the document locked), so this one is not limited to :data:`CHECKED_PANEL`.
 
+Writes queued behind a busy websocket are sent (:func:`deliver_queued_writes`): Panel writes the
+model changes of a callback to the websocket itself (``panel.io.document.unlocked``). When the
+socket is busy it queues them for a task (``schedule_write_events``, added by holoviz/panel
+PR #6028) that finds them only while the document's write block is set. A task that finishes its
+writes clears the block; a task queued just before that, which starts just after, sees no block and
+returns, leaving its messages queued until some later change of the session queues more (the same
+code in Panel 1.9.4 ``_WRITE_MSGS`` and 1.10.2 ``_WRITE_EVENTS``; no upstream issue was found). On
+a busy server the page then waited for an answer that never came: a preset chosen after a refused
+value left "revision 11" on the status element for as long as nobody touched the page (2 of 9 runs
+of tests/browser/test_browser_errors.py at load 6-14; a loop of a refused value then two preset
+choices stalled within 2-20 rounds in each of 6 runs, while the server had drawn the change and
+its queued task had returned; with the workaround, 99 rounds at load 9-14 passed and it restarted
+a task 11 times). The workaround sets the block again and starts a task
+when one returns with messages still queued and no block set, so every queued message is written
+in its order.
+
 Every tab as tall as its own content (:data:`TABS_FIT_CSS`, a stylesheet of the page's Tabs):
 BokehJS lays a Tabs' children out in one grid cell (``grid-area: stack``) and Panel hides the
 inactive ones with ``visibility: hidden`` and ``aria-hidden="true"`` (holoviz/panel PR #3329;
@@ -124,6 +140,47 @@ def on_click(session, button, part, fn, what: str) -> None:
     server; module docstring); an error is reported on ``part`` as ``what``."""
     handler = safe(part, lambda: fn(), what)
     button.on_click(lambda _event: session.scheduler.call_soon(handler))
+
+
+def _write_queue():
+    """Panel's per-document queue of messages for :func:`deliver_queued_writes` (None: unknown)."""
+    import panel.io.document as pdoc
+
+    for name in ("_WRITE_EVENTS", "_WRITE_MSGS"):  # Panel 1.10, Panel 1.9
+        queue = getattr(pdoc, name, None)
+        if queue is not None:
+            return queue
+    return None
+
+
+def deliver_queued_writes() -> bool:
+    """Make Panel write every message it queued behind a busy websocket (module docstring).
+
+    Wraps ``panel.io.document._dispatch_msgs`` once per process; returns whether the wrapper is in
+    place. Panel looks the function up by name each time it starts or restarts a task, so the
+    wrapper runs for every task."""
+    import panel.io.document as pdoc
+
+    current = getattr(pdoc, "_dispatch_msgs", None)
+    if getattr(current, "stm_vis_delivers_queued_writes", False):
+        return True
+    queue = _write_queue()
+    if (current is None or queue is None or not hasattr(pdoc, "_WRITE_BLOCK")
+            or not hasattr(pdoc, "_dispatch_write_task")
+            or not _checked("deliver_queued_writes (panel.io.document._dispatch_msgs)")):
+        return False
+
+    async def dispatch_msgs(doc):
+        await current(doc)
+        if queue.get(doc) and doc not in pdoc._WRITE_BLOCK:  # returned and left messages queued
+            pdoc._WRITE_BLOCK[doc] = True
+            log.debug("Panel left writes queued with no task to write them: starting one")
+            pdoc._dispatch_write_task(doc, pdoc._dispatch_msgs, doc)
+
+    dispatch_msgs.stm_vis_delivers_queued_writes = True
+    dispatch_msgs.__wrapped__ = current
+    pdoc._dispatch_msgs = dispatch_msgs
+    return True
 
 
 #: Each tab of a ``pn.Tabs`` as tall as its own content (a stylesheet of the Tabs; module docstring).

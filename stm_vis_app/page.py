@@ -209,6 +209,7 @@ def serve_page():
     pn.config.exception_handler = lambda exc: log.error("unhandled callback error", exc_info=exc)
     doc = session_doc()
     compat.serve_stylesheets_locally(doc)  # before any model exists: nothing points at the CDN
+    compat.deliver_queued_writes()  # once per process: no change waits behind a busy socket
     query = pn.state.location.search if pn.state.location is not None else ""
     if doc is not None:
         with doc.models.freeze():  # one model-graph walk for the whole page, not one per root

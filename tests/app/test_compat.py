@@ -150,3 +150,80 @@ def test_the_pages_tabs_carry_the_fit_stylesheet():
         assert compat.TABS_FIT_CSS in page.tabs.stylesheets
     finally:
         page.close()
+
+
+# -- deliver_queued_writes: Panel's queue of writes behind a busy websocket ----------------------
+
+
+def _write_race(dispatch) -> list:
+    """Drive Panel's own write queue through the order that stranded a message on a busy server:
+    a queued write finishes (its task resumes next) just as another message is queued (its task
+    starts after). The transport is Panel's ``extra_socket_handlers`` hook, so nothing but the
+    queue is stood in for. Returns the messages written, in order."""
+    import asyncio
+    from types import SimpleNamespace
+    from unittest import mock
+
+    import panel.io.document as pdoc
+    from bokeh.document import Document
+
+    written, in_flight = [], []
+
+    class Socket:
+        pass
+
+    class Connection:  # a ServerConnection as Panel's queue uses it (a dict key)
+        _socket = Socket()
+        protocol = SimpleNamespace(create=lambda kind, events: (kind, *events))
+
+    def write(conn, msg=None, events=None):
+        done = asyncio.get_running_loop().create_future()
+        written.append(msg)
+        in_flight.append(done)
+        return [done]
+
+    conn = Connection()
+    doc = Document()
+
+    async def race():
+        pdoc.schedule_write_events(doc, [conn], ["first"])  # its task writes; the write is in flight
+        for _ in range(10):
+            await asyncio.sleep(0)
+        assert written == [("PATCH-DOC", "first")], written
+        in_flight[0].set_result(None)  # the first task resumes on the next turn of the loop ...
+        pdoc.schedule_write_events(doc, [conn], ["second"])  # ... and this one's task starts after it
+        for _ in range(50):  # a task that writes needs 3-4 turns; 50 leave room for a restarted one
+            await asyncio.sleep(0)
+            for done in in_flight:
+                if not done.done():
+                    done.set_result(None)
+
+    with mock.patch.dict(pdoc.extra_socket_handlers, {Socket: write}), mock.patch.object(pdoc, "_dispatch_msgs", dispatch):
+        asyncio.run(race())
+        left = pdoc._WRITE_BLOCK.get(doc), bool(compat._write_queue().get(doc))
+    return written, left
+
+
+def _panels_dispatch():
+    import panel.io.document as pdoc
+
+    return getattr(pdoc._dispatch_msgs, "__wrapped__", pdoc._dispatch_msgs)
+
+
+def test_canary_panel_strands_a_write_queued_as_another_finishes():
+    # The bug compat.deliver_queued_writes works around: Panel's own task returns without writing
+    # the second message, which stays queued. When this fails Panel writes it itself: drop the
+    # workaround (and this canary).
+    written, (block, queued) = _write_race(_panels_dispatch())
+    assert written == [("PATCH-DOC", "first")] and queued and not block, (written, block, queued)
+
+
+def test_deliver_queued_writes_writes_the_stranded_message_in_order():
+    import panel.io.document as pdoc
+
+    assert compat.deliver_queued_writes() and compat.deliver_queued_writes()  # installed once
+    wrapped = pdoc._dispatch_msgs
+    assert wrapped.stm_vis_delivers_queued_writes and wrapped.__wrapped__ is _panels_dispatch()
+    written, (block, queued) = _write_race(wrapped)
+    assert written == [("PATCH-DOC", "first"), ("PATCH-DOC", "second")], written
+    assert not queued and not block, "the queue and its block must be empty once everything is written"
