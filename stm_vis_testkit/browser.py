@@ -313,6 +313,23 @@ def pane_text(page, selector: str) -> str:
     return page.locator(selector).first.evaluate(_SHADOW_TEXT_JS)
 
 
+@contextlib.contextmanager
+def dashboard_page(browser, url: str, viewport: dict | None = None, *, mobile: bool = False,
+                   timeout_ms: int = 60_000):
+    """The dashboard at ``url`` opened in a context of its own (``new_context``: no cookies, no
+    storage, ``mobile`` for a phone), with a :class:`ConsoleLog` attached before it loads; yields
+    ``(page, console)`` and closes the context on exit, whatever the test did."""
+    ctx = new_context(browser, viewport, mobile=mobile)
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(timeout_ms)
+        console = ConsoleLog(page)
+        open_dashboard(page, url, timeout_ms=timeout_ms)
+        yield page, console
+    finally:
+        ctx.close()
+
+
 def open_dashboard(page, url: str, *, timeout_ms: int = 60_000) -> None:
     """Load the page and wait until Bokeh rendered everything and the server has gone quiet."""
     page.goto(url, wait_until="load", timeout=timeout_ms)

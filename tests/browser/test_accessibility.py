@@ -67,12 +67,7 @@ def open_tab(page, index: int, tab_id: str) -> None:
 
 
 def test_axe_finds_nothing_serious_of_ours_on_any_tab(browser, dashboard_server):
-    ctx = bh.new_context(browser)
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, dashboard_server.url)
+    with bh.dashboard_page(browser, dashboard_server.url) as (page, console):
         ours, seen = [], set()
         for i, tab in enumerate(TABS):
             if i:
@@ -88,8 +83,6 @@ def test_axe_finds_nothing_serious_of_ours_on_any_tab(browser, dashboard_server)
             assert k in seen, (f"axe no longer reports {k.rule} on {k.marker!r} ({k.upstream} fixed?): delete it from "
                                "LIBRARY_FINDINGS and docs/ACCESSIBILITY.md")
         assert console.errors() == [], console.errors()
-    finally:
-        ctx.close()
 
 
 # ----------------------------------------------------------------------------------------------

@@ -57,12 +57,8 @@ def expected(stack, stage: int, f: float) -> tuple[float, float, float, float]:
 
 @pytest.mark.slow
 def test_the_pointer_reads_every_curve_on_both_figures(browser, dashboard_server):
-    ctx = bh.new_context(browser, {"width": 1400, "height": 900})
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, f"{dashboard_server.url}?{LINK}")
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?{LINK}",
+                          {"width": 1400, "height": 900}) as (page, console):
         bh.wait_for_quiet(page, quiet_ms=500)
         sent = []  # websocket frames the page sends while the pointer moves: none, it is all in the page
         page.on("websocket", lambda ws: ws.on("framesent", lambda payload: sent.append(payload)))
@@ -102,5 +98,3 @@ def test_the_pointer_reads_every_curve_on_both_figures(browser, dashboard_server
         shade = bh.source_data(page, "bode-invalid-src")
         assert shade["x0"] == [pytest.approx(limit)] and shade["x1"] == [FREQ[1]], shade
         assert not console.errors(), console.errors()
-    finally:
-        ctx.close()

@@ -50,12 +50,8 @@ def text_of(page, css: str) -> str:
 
 @pytest.mark.slow
 def test_measured_tab_overlays_fits_and_shows_the_histogram(browser, dashboard_server):
-    ctx = bh.new_context(browser, {"width": 1400, "height": 900})
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, f"{dashboard_server.url}?tab=measured&{AS_BUILT}")
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?tab=measured&{AS_BUILT}",
+                          {"width": 1400, "height": 900}) as (page, console):
         wait_until(lambda: dataset(page).get("tab") == "measured" and dataset(page).get("busy") == "false",
                    what="the measured tab")
         hist = wait_until(lambda: (bh.source_data(page, "measured-hist-src") or {}).get("top"), what="the histogram")
@@ -117,5 +113,3 @@ def test_measured_tab_overlays_fits_and_shows_the_histogram(browser, dashboard_s
         page.locator(".main-tabs .bk-tab").nth(0).click()
         wait_until(lambda: not (bh.source_data(page, "bode-measured-src") or {}).get("f"), what="the overlay removed")
         assert not console.errors(), console.errors()
-    finally:
-        ctx.close()

@@ -17,12 +17,8 @@ pytestmark = pytest.mark.browser
     ("measured", "upload-transmissibility-csv", "msg-measured"), ("budget", "upload-floor-csv", "msg-floor"),
 ], ids=["measured", "floor"])
 def test_an_empty_file_gets_a_message(browser, dashboard_server, tab, upload, message):
-    ctx = bh.new_context(browser, {"width": 1400, "height": 900})
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, f"{dashboard_server.url}?tab={tab}")
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?tab={tab}",
+                          {"width": 1400, "height": 900}) as (page, console):
         page.locator(f".{upload} input[type=file]").first.set_input_files(
             files=[{"name": "empty.csv", "mimeType": "text/csv", "buffer": b""}])
         msg = wait_until(lambda: "empty.csv" in bh.pane_text(page, f".{message}") and bh.pane_text(page, f".{message}"),
@@ -32,16 +28,10 @@ def test_an_empty_file_gets_a_message(browser, dashboard_server, tab, upload, me
         bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
         page.locator(f".{message}").first.screenshot(path=str(bh.ARTIFACTS_DIR / f"empty-file-{tab}.png"))
         assert console.errors() == [], console.errors()
-    finally:
-        ctx.close()
 
 
 def test_greyed_uniform_boxes_say_what_the_table_holds(browser, dashboard_server):
-    ctx = bh.new_context(browser, {"width": 1400, "height": 900})
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        bh.open_dashboard(page, dashboard_server.url)
+    with bh.dashboard_page(browser, dashboard_server.url, {"width": 1400, "height": 900}) as (page, _console):
         bh.wait_for_revision(page, lambda: page.locator(".ctl-mode button", has_text="per stage").first.click())
         cell = page.locator(".table-stages .tabulator-row").nth(0).locator('.tabulator-cell[tabulator-field="K [N/m]"]')
         cell.click()
@@ -57,8 +47,6 @@ def test_greyed_uniform_boxes_say_what_the_table_holds(browser, dashboard_server
         bh.wait_for_revision(page, lambda: page.locator(".ctl-mode button", has_text="uniform").first.click())
         wait_until(lambda: bh.entry_value(page, "ctl-k-entry") == "81000", 30, "the uniform K again")
         assert not bh.entry_input(page, "ctl-k-entry").is_disabled()
-    finally:
-        ctx.close()
 
 
 #: [text, scrollWidth, clientWidth, right edge, viewport width] of every key-strip value.
@@ -77,11 +65,7 @@ KEY_VALUES_JS = """() => {
                                                   ({"width": 1024, "height": 768}, False)], ids=["phone", "1024"])
 def test_undamped_key_numbers_are_not_cut(browser, dashboard_server, viewport, mobile):
     """C = 0: 'unbounded (undamped)' wraps in its key card; on a phone it was cut at 'unbounded (und'."""
-    ctx = bh.new_context(browser, viewport, mobile=mobile)
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        bh.open_dashboard(page, f"{dashboard_server.url}?C=0")
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?C=0", viewport, mobile=mobile) as (page, _console):
         values = wait_until(lambda: [v for v in page.evaluate(KEY_VALUES_JS) if v[0] == "unbounded (undamped)"]
                             and page.evaluate(KEY_VALUES_JS), 30, "the undamped key numbers")
         bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
@@ -89,5 +73,3 @@ def test_undamped_key_numbers_are_not_cut(browser, dashboard_server, viewport, m
         for text, scroll, client, right, width in values:
             assert scroll <= client + 1, f"{text!r} is cut: {scroll} px of text in {client} px"
             assert right <= width + 1, f"{text!r} runs off the screen ({right:.0f} > {width} px)"
-    finally:
-        ctx.close()

@@ -24,12 +24,7 @@ def test_the_detector_tells_off_host_from_local(dashboard_server):
 
 
 def test_every_tab_and_a_redraw_load_only_from_this_server(dashboard_server, browser):
-    ctx = bh.new_context(browser)
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, dashboard_server.url)
+    with bh.dashboard_page(browser, dashboard_server.url) as (page, console):
         for tab in TAB:
             open_tab(page, tab)
         open_tab(page, "design")
@@ -39,5 +34,3 @@ def test_every_tab_and_a_redraw_load_only_from_this_server(dashboard_server, bro
         assert any("/static/" in u for u in console.requests)  # BokehJS and Panel's CSS, from the server
         assert console.off_host_requests == [], console.off_host_requests
         assert console.errors() == []
-    finally:
-        ctx.close()

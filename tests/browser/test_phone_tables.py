@@ -26,13 +26,9 @@ TABLE_JS = """(h) => { const root = h.shadowRoot || h; const t = root.querySelec
 
 
 def test_phone_search_table_gives_each_rubber_a_block(browser, dashboard_server):
-    ctx = bh.new_context(browser, PHONE, mobile=True)
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        # a small search (25 plate masses, up to 6 stages) over two rubbers: the table has two rows
-        bh.open_dashboard(page, f"{dashboard_server.url}?preset=viton&s_np=25&s_n=6")
+    # a small search (25 plate masses, up to 6 stages) over two rubbers: the table has two rows
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?preset=viton&s_np=25&s_n=6",
+                          PHONE, mobile=True) as (page, console):
         page.locator(".main-tabs .bk-tab").nth(2).tap()
         wait_ftt(page, "d.tab === 'search' && d.busy === 'false'")
         page.locator(".ctl-search-materials input[type=checkbox]").nth(1).check()  # viton hysteretic (η 0.3)
@@ -46,8 +42,6 @@ def test_phone_search_table_gives_each_rubber_a_block(browser, dashboard_server)
         cut = clipped(page, ".search-summary")
         widths = page.evaluate(BEYOND_JS, [])
         assert console.errors() == [], console.errors()
-    finally:
-        ctx.close()
     assert table["header"] == "none" and len(table["rows"]) == 2, table
     for row in table["rows"]:
         names = [c["before"] for c in row if c["num"]]

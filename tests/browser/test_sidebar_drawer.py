@@ -38,12 +38,7 @@ def check_parts(parts):
                                               ({"width": 1024, "height": 768}, False),
                                               ({"width": 390, "height": 844}, True)], ids=["1400", "1024", "phone"])
 def test_sidebar_parts_do_not_overlap(browser, dashboard_server, viewport, mobile):
-    ctx = bh.new_context(browser, viewport, mobile=mobile)
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, dashboard_server.url)
+    with bh.dashboard_page(browser, dashboard_server.url, viewport, mobile=mobile) as (page, console):
         bh.wait_for_quiet(page, quiet_ms=300)
         if mobile:
             page.locator(".drawer-toggle").first.click()
@@ -55,6 +50,4 @@ def test_sidebar_parts_do_not_overlap(browser, dashboard_server, viewport, mobil
         time.sleep(0.5)
         page.screenshot(path=str(bh.ARTIFACTS_DIR / f"sidebar-end-{viewport['width']}.png"))  # to look at
         assert console.errors() == [], console.errors()
-    finally:
-        ctx.close()
     check_parts(parts)

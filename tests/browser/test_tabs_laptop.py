@@ -35,12 +35,8 @@ def fits(page, sel: str) -> dict:
 
 
 def test_laptop_search_and_fit_tables_are_whole(browser, dashboard_server):
-    ctx = bh.new_context(browser, {"width": 1024, "height": 768})
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, f"{dashboard_server.url}?s_np=20&s_n=6&s_req=gap%20noise&s_gap=5&s_mat=viton_ligo_hysteretic")
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?s_np=20&s_n=6&s_req=gap%20noise&s_gap=5&s_mat=viton_ligo_hysteretic",
+                          {"width": 1024, "height": 768}) as (page, console):
         open_tab(page, "search")
         runs = ftt_status(page)["searchRuns"]
         page.locator(".btn-run-search button").first.click()
@@ -58,8 +54,6 @@ def test_laptop_search_and_fit_tables_are_whole(browser, dashboard_server):
         fit = fits(page, ".measured-fit-table")
         page.locator(".measured-fit-table").first.screenshot(path=str(bh.ARTIFACTS_DIR / "measured-table-1024.png"))
         assert console.errors() == [], console.errors()
-    finally:
-        ctx.close()
     for name, f in (("search", search), ("measured fit", fit)):
         assert f["tables"] >= 1, (name, f)
         assert f["widest"] <= f["pane"] + 1, f"{name}: a table {f['widest']} px wide in a {f['pane']} px pane"
