@@ -57,36 +57,67 @@ def unit_of(name: str) -> str:
     return "-"
 
 
-def parameter_name(path: tuple) -> str:
+#: A chain item's kind as a person names it (vis_core's ``kind`` keys are file-format names).
+KIND_NAMES = {"spring_damper": "spring and damper", "rigid_mass": "rigid mass", "mass": "mass",
+              "pneumatic_isolator": "pneumatic isolator", "elastomer_pad": "elastomer pad",
+              "coil_spring": "coil spring", "eddy_current_damper": "eddy-current damper",
+              "parallel": "in parallel", "series": "in series", "plate": "plate", "stack": "stack"}
+
+#: Field names whose words read wrong when the underscores are just dropped.
+_WORDS = {"youngs modulus": "Young's modulus", "poisson ratio": "Poisson's ratio",
+          "modulus storage": "storage modulus", "modulus loss factor": "rubber loss factor",
+          "beta": "Gent–Lindley β"}
+
+
+def kind_name(kind) -> str:
+    """'spring_damper' → 'spring and damper'; an unknown kind loses its underscores."""
+    return KIND_NAMES.get(str(kind), str(kind).replace("_", " "))
+
+
+def parameter_name(path: tuple, item: dict | None = None) -> str:
     """An item's field as a person names it: ('stiffness_n_per_m',) → 'stiffness',
-    ('elements', 0, 'material', 'youngs_modulus_pa') → 'elements 1 material youngs modulus'."""
+    ('elements', 0, 'material', 'youngs_modulus_pa') → "elements 1 material Young's modulus", or,
+    given the item, the nested element by its label ("coil spring material Young's modulus")."""
     words = []
-    for p in path:
+    node = item
+    for k, p in enumerate(path):
         if isinstance(p, int):
-            words.append(str(p + 1))
+            inner = node[p] if isinstance(node, list) and 0 <= p < len(node) else None
+            if isinstance(inner, dict) and words and path[k - 1] == "elements":
+                words[-1] = str(inner.get("label") or kind_name(inner.get("kind", "element")))[:40]
+            else:
+                words.append(str(p + 1))
+            node = inner
             continue
+        node = node.get(p) if isinstance(node, dict) else None
         name = str(p)
         for suffix, _ in _UNITS:
             if name.endswith(suffix) and len(name) > len(suffix):
                 name = name[: -len(suffix)]
                 break
         words.append(name.replace("_", " "))
-    return " ".join(words)
+    text = " ".join(words)
+    for plain_words, person in _WORDS.items():
+        if text == plain_words or text.endswith(" " + plain_words):
+            text = text[: len(text) - len(plain_words)] + person
+    return text
 
 
-def path_label(path: tuple) -> str:
+def path_label(path: tuple, item: dict | None = None) -> str:
     """An editor box's label: the field's name and its unit ('stiffness [N/m]')."""
-    return f"{parameter_name(path)} [{unit_of(str(path[-1]))}]"
+    return f"{parameter_name(path, item)} [{unit_of(str(path[-1]))}]"
 
 
 def item_title(i: int, item: dict) -> str:
-    lab = item.get("label") or item.get("kind", "item")
-    return f"{i + 1}. {str(lab)[:40]} ({item.get('kind', '?')})"
+    """'1. viton 1 (spring and damper)'; the kind is left out where the label already says it."""
+    lab = str(item.get("label") or kind_name(item.get("kind", "item")))[:40]
+    kind = kind_name(item.get("kind", "?"))
+    return f"{i + 1}. {lab}" if kind.lower() in lab.lower() else f"{i + 1}. {lab} ({kind})"
 
 
 def item_name(i: int, item: dict) -> str:
     """An item in a sentence: 'item 1 (viton 1)'."""
-    lab = str(item.get("label") or item.get("kind", "item"))[:40]
+    lab = str(item.get("label") or kind_name(item.get("kind", "item")))[:40]
     return f"item {i + 1} ({lab})"
 
 
@@ -207,7 +238,7 @@ class InstrumentInputs(Part):
             except (KeyError, IndexError, TypeError):
                 raise InputError(f"parameter of {item_name(position, items[position])}", parameter_name(path),
                                  "one of the parameters the editor shows") from None
-            what = f"{parameter_name(path)} of {item_name(position, items[position])}"
+            what = f"{parameter_name(path, items[position])} of {item_name(position, items[position])}"
             unit = unit_of(str(path[-1]))
             in_unit = f", in {unit}" if unit != "-" else ""
             integer = isinstance(old, int) and not isinstance(old, bool)

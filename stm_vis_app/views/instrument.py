@@ -180,15 +180,16 @@ class InstrumentInputsView(View):
         close_all(self.field_bindings)
         self.field_widgets, self.field_bindings = [], []
         for path, number in fields:
-            wd = number_entry(number, label=path_label(path), sizing_mode="stretch_width", margin=(1, 8),
+            wd = number_entry(number, label=path_label(path, item), sizing_mode="stretch_width", margin=(1, 8),
                               css_classes=["ctl-chain-field", "ctl-chain-field-" + "-".join(map(str, path))])
             self.field_widgets.append(wd)
             self.field_bindings.append(Binding(
                 wd, lambda text, p=path, k=i: self._edit(k, p, text), lambda p=path, k=i: self._value(k, p),
                 from_state=entry_text, report=self.part, what="that edit", refused=refused_field(self.part, "chain_json")))
         self._editor_key = key
-        self.scan_field.options = {path_label(path): json.dumps(list(path)) for path, _ in fields}
-        head = pn.pane.HTML(f"<div class='ftt note'>{esc(item_title(i, item))}: {esc(str(item.get('source', ''))[:200])}</div>",
+        self.scan_field.options = {path_label(path, item): json.dumps(list(path)) for path, _ in fields}
+        source = str(item.get("source") or "")[:200]
+        head = pn.pane.HTML(f"<div class='ftt note'>{esc(item_title(i, item))}{': ' + esc(source) if source else ''}</div>",
                             margin=(2, 8), sizing_mode="stretch_width")
         self.editor.objects = [head, *self.field_widgets]
 
@@ -597,8 +598,9 @@ def compute_scan(inp) -> ScanResult | None:
         r = vc.search_chain_element(chain, position, candidates, req, loop=loop_of(dict(base.loop)))
     margin = np.asarray(r.margin_db, dtype=float)
     best = int(np.nanargmax(margin)) if np.isfinite(margin).any() else None
-    what = f"{item_title(position, items[position])}: {path_label(path)}"
-    return ScanResult(np.array(kept), margin, current, best, what, r.requirement, "", path_label(path))
+    label = path_label(path, items[position])
+    what = f"{item_title(position, items[position])}: {label}"
+    return ScanResult(np.array(kept), margin, current, best, what, r.requirement, "", label)
 
 
 @register_view

@@ -15,7 +15,14 @@ import pytest
 
 import vis_core as vc
 from stm_vis_app import persistence
-from stm_vis_app.instrument_inputs import MAX_PAGE_ITEMS, InstrumentInputs, paper_chain
+from stm_vis_app.instrument_inputs import (
+    MAX_PAGE_ITEMS,
+    InstrumentInputs,
+    item_title,
+    numeric_fields,
+    paper_chain,
+    path_label,
+)
 from stm_vis_app.page import Page
 
 # data-* attributes carry 6 significant digits
@@ -301,3 +308,33 @@ def test_legends_stand_below_their_plots_with_a_list_for_narrow_ones(tab):
         assert [e[0] for e in key.entries()] == labels and labels
         assert key.div.text.count("<svg") == len(labels)
     assert not views["budget"].cumulative.legend  # one curve, named by its title and axis
+
+
+def test_chain_items_and_their_fields_are_named_for_a_person():
+    """The chain list, the editor and the parameter search name items and fields in words: no
+    file-format key ('spring_damper', 'youngs_modulus_pa', 'elements 1') reaches the page."""
+    from stm_vis_app.views.instrument import TEMPLATES
+
+    s = InstrumentInputs()
+    titles = [item_title(i, x) for i, x in enumerate(s.items())]
+    assert titles[:2] == ["1. viton 1 (spring and damper)", "2. plate 1 (rigid mass)"]
+    seen = []
+    for make in TEMPLATES.values():
+        item = make().to_dict()
+        seen.append(item_title(0, item))
+        seen += [path_label(path, item) for path, _ in numeric_fields(item)]
+    assert not [x for x in seen if "_" in x or re.search(r"\belements \d", x) or "youngs" in x], seen
+    suspension = TEMPLATES["springs + eddy-current damper"]().to_dict()
+    labels = [path_label(path, suspension) for path, _ in numeric_fields(suspension)]
+    assert "coil spring material Young's modulus [Pa]" in labels, labels
+    assert "eddy-current damper flux density [T]" in labels, labels
+    plate = TEMPLATES["plate (material, size)"]().to_dict()
+    assert item_title(0, plate) == "1. plate"  # not '1. plate (plate)': the label already says the kind
+
+
+def test_a_nested_field_refusal_names_the_element():
+    s = InstrumentInputs()
+    from stm_vis_app.views.instrument import TEMPLATES
+    s.chain_json = json.dumps({"items": [TEMPLATES["springs + eddy-current damper"]().to_dict(), *s.items()[1:]]})
+    assert not s.submit_item_value(0, ("elements", 0, "wire_diameter_m"), "-1")
+    assert s.error.startswith("coil spring wire diameter of item 1 (spring suspension) cannot be -1"), s.error

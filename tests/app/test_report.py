@@ -203,7 +203,7 @@ def test_every_input_reads_as_words_not_as_code(page):
     assert rows["stage measured"] == "the top stage"
     assert rows["searched parameter"] == "—"
     # the default chain ('' in the state) is the paper's Fig. 6 stack, listed as the chain list lists it
-    assert rows["isolation chain"].startswith("1. viton 1 (spring_damper); 2. plate 1 (rigid_mass)")
+    assert rows["isolation chain"].startswith("1. viton 1 (spring and damper); 2. plate 1 (rigid mass)")
     shown = " ".join(rows.values())
     assert not re.search(r"\b(True|False)\b", shown), shown
     assert state.parts["sag"] and "<h3>Static sag</h3>" in report.report_html(state, now=NOW)
