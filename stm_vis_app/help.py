@@ -41,7 +41,7 @@ KEYS = {
                        "For n equal stages 2√(K/M)·sin(π/(2(2n+1)))/2π.",
     "main peak": "The frequency of the highest resonance peak of the top stage's response [Hz] (Fig. 5 "
                  "follows it against K; Eq. 8 fits it).",
-    "main-peak gain": "How much the floor's motion is amplified at the main peak [dB] (|X_n/Y0| of Eq. 7). "
+    "main-peak gain": "How much the floor's motion is amplified at the main peak [dB] (|Xₙ/Y₀| of Eq. 7). "
                       "Unbounded for an undamped stack (C = 0, η = 0).",
     "isolation": "The frequency above which the top stage stays below the target attenuation [Hz] (the paper: "
                  "−120 dB at 800 Hz for its Fig. 6 stack).",

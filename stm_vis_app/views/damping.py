@@ -21,6 +21,7 @@ from bokeh.plotting import figure
 import vis_core as vc
 from stm_vis_app.views.budget import CSS, fmt_hz
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
+from stm_vis_app.wording import MINUS, db
 from stm_vis_app.wording import number as num
 
 VISCOUS_COLOR, HYSTERETIC_COLOR = "#1f77b4", "#d62728"
@@ -70,7 +71,7 @@ class DampingView(View):
         self.src = ColumnDataSource(dict(f=[], viscous=[], hysteretic=[]), name="damping-src")
         self.fig = figure(name="damping-fig", height=420, x_axis_type="log", sizing_mode="stretch_width",
                           tools="pan,wheel_zoom,box_zoom,reset,save", x_axis_label="frequency [Hz]",
-                          y_axis_label="|X_n/Y₀| [dB]", x_range=Range1d(1, 1e5), y_range=Range1d(-400, 50), min_border_left=70)
+                          y_axis_label="|Xₙ/Y₀| [dB]", x_range=Range1d(1, 1e5), y_range=Range1d(-400, 50), min_border_left=70)
         self.fig.title.text = "Same rubber, two damping models (top stage)"
         v = self.fig.line("f", "viscous", source=self.src, line_color=VISCOUS_COLOR, line_width=2.4,
                           legend_label="viscous  z = K + jωC")
@@ -103,6 +104,9 @@ class DampingView(View):
         self._render_table(cmp, k, m, n)
 
     def _render_table(self, cmp, k, m, n) -> None:
+        def per_decade(slope: float, digits: int) -> str:  # '−120.2 dB/decade', with a real minus sign
+            return f"{slope:.{digits}f} dB/decade".replace("-", MINUS)
+
         v, h = cmp.viscous, cmp.hysteretic
         c_used = float(v.stack.dampings[0])
 
@@ -112,12 +116,12 @@ class DampingView(View):
         lo, hi = cmp.slope_band_hz
         rows = "".join([
             row("element", f"K = {num(k, 4)} N/m, C = {num(c_used)} N·s/m", f"K = {num(k, 4)} N/m, η = {num(cmp.loss_factor)}"),
-            row("main peak", f"{v.peak_db:+.2f} dB at {fmt_hz(v.peak_hz)}", f"{h.peak_db:+.2f} dB at {fmt_hz(h.peak_hz)}"),
-            row(f"roll-off measured {fmt_hz(lo)}–{fmt_hz(hi)}", f"{v.slope_db_per_decade:.1f} dB/decade",
-                f"{h.slope_db_per_decade:.1f} dB/decade"),
-            row("asymptotic roll-off", f"{v.asymptotic_slope_db_per_decade:.0f} dB/decade (−20n)",
-                f"{h.asymptotic_slope_db_per_decade:.0f} dB/decade (−40n)"),
-            row("at the end of the axis", f"{v.magnitude_db[-1]:.1f} dB", f"{h.magnitude_db[-1]:.1f} dB"),
+            row("main peak", f"{db(v.peak_db, 2)} at {fmt_hz(v.peak_hz)}", f"{db(h.peak_db, 2)} at {fmt_hz(h.peak_hz)}"),
+            row(f"roll-off measured {fmt_hz(lo)}–{fmt_hz(hi)}", per_decade(v.slope_db_per_decade, 1),
+                per_decade(h.slope_db_per_decade, 1)),
+            row("asymptotic roll-off", f"{per_decade(v.asymptotic_slope_db_per_decade, 0)} (−20n)",
+                f"{per_decade(h.asymptotic_slope_db_per_decade, 0)} (−40n)"),
+            row("at the end of the axis", db(v.magnitude_db[-1]), db(h.magnitude_db[-1])),
         ])
         per_stage = "" if self._uniform else " (per-stage design: uniform stages of its mean plate mass)"
         xo = fmt_hz(cmp.crossover_hz) if math.isfinite(cmp.crossover_hz) else "—"

@@ -104,7 +104,7 @@ class MeasuredView(View):
         self.uff_upload = w.FileInput(accept=".uff,.unv,.txt", css_classes=["upload-transmissibility-uff"], **box,
                                       **a11y.hidden_label("upload a measured transmissibility (universal file, dataset 58)"))
         self.widgets = {
-            "stage": number_entry(p.stage, label="stage measured (-1 top)", css_classes=["ctl-measured-stage"], **half),
+            "stage": number_entry(p.stage, label="stage measured (−1 = top)", css_classes=["ctl-measured-stage"], **half),
             "fit_elements": w.Select(label="fitted constants", options={"one K, C/η for all": "shared", "per element": "each"},
                                      value=p.fit_elements, css_classes=["ctl-measured-elements"], **half),
             "fit_damping": w.Select(label="damping model", options=list(DAMPING_CHOICES), value=p.fit_damping,
@@ -143,7 +143,7 @@ class MeasuredView(View):
     def _build_figures(self) -> None:
         tools = "pan,wheel_zoom,box_zoom,reset,save"
         self.bode = figure(name="measured-bode-fig", height=330, x_axis_type="log", sizing_mode="stretch_width", tools=tools,
-                           x_axis_label="frequency [Hz]", y_axis_label="|X/Y0| [dB]", min_border_left=60)
+                           x_axis_label="frequency [Hz]", y_axis_label="|X/Y₀| [dB]", min_border_left=60)
         self.bode.title.text = "Measured transmissibility over the model"
         self.design_src = ColumnDataSource(dict(f=[], db=[]), name="measured-design-src")
         self.meas_src = ColumnDataSource(dict(f=[], db=[]), name="measured-points-src")

@@ -453,6 +453,11 @@ def test_damping_slopes_of_the_default_design(page):
     np.testing.assert_allclose(v.src.data["viscous"], vc.transmissibility_db(visc, f), atol=1e-9)
     assert v.crossover.visible and v.crossover.location == pytest.approx(8.1e4 / (2 * math.pi * 5.0))
 
+    # what the table shows writes negative numbers with a real minus sign, as the key strip does
+    shown = re.sub(r"<[^>]*>", " ", v.table.object.split(">", 1)[1])  # the cells, not the data-* attributes
+    assert not re.search(r"(?<![\w.])-\d", shown), shown
+    assert "−120 dB/decade (−20n)" in shown and "−240 dB/decade (−40n)" in shown, shown
+
 
 # -- the tabs together ----------------------------------------------------------------------
 
