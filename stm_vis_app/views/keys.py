@@ -112,7 +112,7 @@ def _tolerance(claim) -> str:
 def _value(x, unit: str) -> str:
     if x is None:
         return "—"
-    return f"{x:.4g} {unit}".strip()
+    return f"{wording.number(x, 4)} {unit}".strip()  # '−86.25 dB': a real minus sign, no 'e+04'
 
 
 @dataclass(frozen=True)

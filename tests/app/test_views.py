@@ -7,6 +7,7 @@ undamped fixed–free chain), never by calling the view's own helper.
 
 import html
 import math
+import re
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ import vis_core as vc
 from stm_vis_app import results
 from stm_vis_app.encoding import NAN_CODE
 from stm_vis_app.page import Page
+from stm_vis_app.wording import number
 
 # Curves go to the browser as float32: 24-bit mantissa, relative rounding ≤ 2^-24 ≈ 6e-8 of the
 # value (≤ 2e-4 dB at −3000 dB). 1.2e-7 allows that rounding on both the value and the reference.
@@ -225,14 +227,18 @@ def test_key_numbers_are_vis_core_values(page):
     assert not page.views["keys"].paper.visible
 
 
-def test_the_paper_says_when_a_preset_is_active(page):
-    page.state.apply_preset("fig6")
+@pytest.mark.parametrize("preset", ["fig2", "fig6"])  # Fig. 2's claims are negative dB
+def test_the_paper_says_when_a_preset_is_active(page, preset):
+    page.state.apply_preset(preset)
     keys = page.views["keys"]
     assert keys.paper.visible
     text = html.unescape(keys.paper.object)
-    for r in vc.PAPER_CASES["fig6"].evaluate():
+    for r in vc.PAPER_CASES[preset].evaluate():
         assert r.claim.quantity in text
-        assert f"{r.ours:.4g}" in text and f"{r.claim.paper_value:.4g}" in text
+        if r.ours is not None and r.claim.paper_value is not None:
+            assert number(r.ours, 4) in text and number(r.claim.paper_value, 4) in text
+    cells = re.sub(r"<[^>]*>", " ", text.split("</style>")[-1])
+    assert not re.search(r"(?<![\w.^])-\d", cells), cells  # a real minus sign, as everywhere on the page
     page.state.design.submit(damping=1.0)
     assert not keys.paper.visible
 
