@@ -278,9 +278,9 @@ class ControlsView(View):
         self.clear_k = w.Button(label="Remove K picked on the map", css_classes=["btn-clear-k"], sizing_mode="stretch_width",
                                 disabled=v.k_selected is None)
         klo, khi = v.k_range
-        self.kmin_entry = number_entry(klo, label="surface K min [N/m]", css_classes=["ctl-kmin-entry"], width=120,
+        self.kmin_entry = number_entry(klo, label="K axis from [N/m]", css_classes=["ctl-kmin-entry"], width=120,
                                        margin=(0, 8))
-        self.kmax_entry = number_entry(khi, label="surface K max [N/m]", css_classes=["ctl-kmax-entry"], width=120,
+        self.kmax_entry = number_entry(khi, label="K axis to [N/m]", css_classes=["ctl-kmax-entry"], width=120,
                                        margin=(0, 8))
         self.trend_c = w.TextInput(label="peak-trend C values [N·s/m]", value=csv_numbers(v.trend_dampings),
                                    css_classes=["ctl-trend-c"], sizing_mode="stretch_width")
