@@ -481,11 +481,13 @@ class InstrumentView(View):
         ph = resp.loop_phase_deg
         self.phase.y_range.update(start=float(max(np.min(ph), -1440)) - 20, end=float(min(np.max(ph), 90)) + 20)
         self.cross_span.location = m.crossover_hz
+        gain_margin = (f"{wording.number(m.gain_margin_db)} dB" if math.isfinite(m.gain_margin_db)
+                       else "∞ (the phase never crosses −180°)")
         self.loop_text.object = (
             f"<div class='ftt' data-crossover-hz='{m.crossover_hz:.6g}' data-phase-margin='{m.phase_margin_deg:.4g}'>"
-            f"Crossover <b>{fmt_hz(m.crossover_hz)}</b>, phase margin <b>{m.phase_margin_deg:.3g}°</b>, gain margin "
-            f"<b>{m.gain_margin_db:.3g} dB</b>{' at ' + fmt_hz(m.gain_margin_hz) if math.isfinite(m.gain_margin_hz) else ''}, "
-            f"peak |S| {m.peak_sensitivity:.3g} at {fmt_hz(m.peak_sensitivity_hz)}, −3 dB bandwidth of T "
+            f"Crossover <b>{fmt_hz(m.crossover_hz)}</b>, phase margin <b>{wording.number(m.phase_margin_deg)}°</b>, gain margin "
+            f"<b>{gain_margin}</b>{' at ' + fmt_hz(m.gain_margin_hz) if math.isfinite(m.gain_margin_hz) else ''}, "
+            f"peak |S| {wording.number(m.peak_sensitivity)} at {fmt_hz(m.peak_sensitivity_hz)}, −3 dB bandwidth of T "
             f"{fmt_hz(m.bandwidth_hz)}. Stable by the Nyquist count (docs/MODEL.md).</div>")
 
     def _render_verdict(self, r: InstrumentResult) -> None:
@@ -655,8 +657,9 @@ class InstrumentScanView(View):
         b = r.best
         self.text.object = (
             f"<div class='ftt' data-best='{r.values[b]:.6g}' data-best-margin='{r.margin_db[b]:.4f}'>"
-            f"<b>{esc(r.what)}</b>: now {r.current:.4g}; the best of {r.values.size} values from {r.values[0]:.3g} to "
-            f"{r.values[-1]:.3g} is <b>{r.values[b]:.4g}</b>, margin {r.margin_db[b]:+.1f} dB. "
+            f"<b>{esc(r.what)}</b>: now {wording.number(r.current, 4)}; the best of {r.values.size} values from "
+            f"{wording.number(r.values[0])} to {wording.number(r.values[-1])} is <b>{wording.number(r.values[b], 4)}</b>, "
+            f"margin {wording.db(r.margin_db[b])}. "
             f"<span class='note'>Scored as {esc(r.requirement)}.</span></div>")
 
     def _apply_best(self) -> None:

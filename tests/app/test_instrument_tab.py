@@ -241,6 +241,10 @@ def test_searching_one_parameter_with_the_rest_fixed(tab):
         b = vc.instrument_budget(vc.Chain.from_dict({"items": its}), f.floor(), f.head_f0_hz, f.head_q, loop, 1e-12)
         assert r.margin_db[k] == pytest.approx(b.margin_db_loop_on, abs=1e-9)
     assert r.best == int(np.argmax(r.margin_db))
+    # the sentence writes numbers as the page does: '812000', not '8.12e+05'; a real minus sign
+    said = re.sub(r"<[^>]*>", "", tab.views["instrument-scan"].text.object.split(">", 1)[1])
+    assert "from 8120 to 812000" in said and "e+" not in said, said
+    assert not re.search(r"(?<![\w.])-\d", said), said
     tab.views["instrument-scan"].use_best.clicks += 1
     assert s.items()[0]["stiffness_n_per_m"] == pytest.approx(r.values[r.best])
 
