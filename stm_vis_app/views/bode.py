@@ -190,7 +190,7 @@ def curves_of(inp: BodeInputs) -> list[Curve]:
     if inp.selected_k is not None:
         other = inp.stack.with_stiffness(inp.selected_k)
         m, p = results.stage_curves(other, inp.grid, (other.n - 1,))
-        curves.append(Curve(f"K = {inp.selected_k:.4g} N/m (chosen on the map)", "selected-k", f, m[0], p[0]))
+        curves.append(Curve(f"K = {wording.number(inp.selected_k, 4)} N/m (chosen on the map)", "selected-k", f, m[0], p[0]))
     return curves
 
 

@@ -496,10 +496,10 @@ class InstrumentView(View):
         on = b.loop_margins is not None
         ok = b.passes_loop_on if on else b.passes_loop_off
         word, cls = ("PASSES", "pass") if ok else ("FAILS", "fail")
-        cards = [(f"gap, feedback off ({band})", f"{b.gap_rms_loop_off_m * 1e12:.3g} pm rms")]
+        cards = [(f"gap, feedback off ({band})", f"{wording.number(b.gap_rms_loop_off_m * 1e12)} pm rms")]
         if on:
-            cards += [(f"gap (current), feedback on ({band})", f"{b.gap_rms_loop_on_m * 1e12:.3g} pm rms"),
-                      (f"false topography ({band})", f"{b.topography_rms_m * 1e12:.3g} pm rms")]
+            cards += [(f"gap (current), feedback on ({band})", f"{wording.number(b.gap_rms_loop_on_m * 1e12)} pm rms"),
+                      (f"false topography ({band})", f"{wording.number(b.topography_rms_m * 1e12)} pm rms")]
         cards += [("target", f"{wording.number(inp.target_pm, 6)} pm"),
                   (f"floor rms, {wording.number(b.rms_band_hz[0], 6)}–{wording.number(b.rms_band_hz[1], 6)} Hz", fmt_len(b.floor_rms_m)),
                   (f"chain-top rms, {wording.number(b.rms_band_hz[0], 6)}–{wording.number(b.rms_band_hz[1], 6)} Hz", fmt_len(b.top_rms_m))]
@@ -533,7 +533,7 @@ class InstrumentView(View):
             return f"&nbsp;<span class='note'>[{sources[s.limit_source[:160]]}]</span>" if s.limit_source else ""
 
         rows = "".join(
-            f"<tr><td>{esc(s.label)}</td><td class='num'>{s.load_n:.3g}</td><td class='num'>{s.deflection_m * 1e6:.3g}</td>"
+            f"<tr><td>{esc(s.label)}</td><td class='num'>{wording.number(s.load_n)}</td><td class='num'>{wording.number(s.deflection_m * 1e6)}</td>"
             f"<td class='limit'>{esc(s.limit)}{ref(s)}</td><td class='num {'pass' if s.within_limit else 'fail'}'>"
             f"{'—' if not math.isfinite(s.utilisation) else f'{s.utilisation:.0%}'}</td></tr>" for s in st.elements)
         notes = "".join(f"<div class='note'>[{i}] {esc(text)}</div>" for text, i in sources.items())

@@ -57,7 +57,7 @@ def compute_modes(stack: vc.Stack) -> ModesResult:
 
 
 def q_factor(zeta: float) -> str:
-    return "∞ (undamped)" if zeta <= 0 else f"{1 / (2 * zeta):.3g}"
+    return "∞ (undamped)" if zeta <= 0 else wording.number(1 / (2 * zeta))
 
 
 def modes_table_html(r: ModesResult) -> str:
@@ -68,7 +68,7 @@ def modes_table_html(r: ModesResult) -> str:
         if k < dm.damped_frequencies_hz.size:
             fd, zeta = float(dm.damped_frequencies_hz[k]), float(dm.damping_ratios[k])
             zeta = 0.0 if abs(zeta) < ZETA_ROUNDING else zeta
-            cells = (wording.hz(fd, 4), f"{zeta:.3g}", q_factor(zeta))
+            cells = (wording.hz(fd, 4), wording.number(zeta), q_factor(zeta))
         else:
             cells = ("— (overdamped)", "≥ 1", "< 0.5")
         rows.append(f"<tr><td>{k + 1}</td><td>{html.escape(wording.hz(float(f), 4))}</td>"

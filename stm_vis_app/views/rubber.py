@@ -176,14 +176,14 @@ class RubberView(View):
         if k is not None:
             rows.append(f"<tr><td>K (force–deflection, {k.n_points} pairs, {html.escape(r.load_name)})</td>"
                         f"<td class='num'>{num(k.stiffness, 4)} ± {num(k.stderr, 2)} N/m</td></tr>")
-            rows.append(f"<tr><td>fit: R², seating offset δ₀</td><td class='num'>{k.r_squared:.5f}, {k.offset_m * 1e6:.3g} µm</td></tr>")
+            rows.append(f"<tr><td>fit: R², seating offset δ₀</td><td class='num'>{k.r_squared:.5f}, {num(k.offset_m * 1e6)} µm</td></tr>")
         if fit is not None:
             rows.append(f"<tr><td>C, whole-record damped-sine fit ({fit.n_samples} samples, {html.escape(r.ring_name)})</td>"
                         f"<td class='num'>{num(fit.damping, 4)} ± {num(fit.damping_stderr, 2)} N·s/m</td></tr>")
             rows.append(f"<tr><td>C, paper's formula −(2M/t)·ln(X/X₀), first and last cycle</td>"
                         f"<td class='num'>{num(r.paper_c, 4)} N·s/m</td></tr>")
-            rows.append(f"<tr><td>η ≈ 2ζ (ζ = {fit.damping_ratio:.3g}); log decrement δ</td>"
-                        f"<td class='num'>{fit.loss_factor:.4g}; {fit.log_decrement:.4g}</td></tr>")
+            rows.append(f"<tr><td>η ≈ 2ζ (ζ = {num(fit.damping_ratio)}); log decrement δ</td>"
+                        f"<td class='num'>{num(fit.loss_factor, 4)}; {num(fit.log_decrement, 4)}</td></tr>")
             rows.append(f"<tr><td>ring frequency f_d; dynamic K = M(ω_d² + σ²)</td>"
                         f"<td class='num'>{num(fit.damped_frequency_hz, 4)} Hz; {num(fit.stiffness, 4)} N/m</td></tr>")
         m = r.measured()

@@ -207,4 +207,14 @@ def test_a_pick_on_the_map(page):
     page.open_tab("design")
     page.views["map"].tap(Tap())
     assert page.state.view.k_selected == 12300.0
+    labels = [item.label.value for item in page.views["bode"].legend_items if item.visible]
+    assert "K = 12300 N/m (chosen on the map)" in labels, labels  # was 'K = 1.23e+04 N/m'
     assert_readable_and_link_round_trips(page, "map pick")
+
+
+def test_modes_of_a_nearly_undamped_stack_have_no_e_notation():
+    from stm_vis_app.views.modes import compute_modes, modes_table_html, q_factor
+
+    assert q_factor(1e-5) == "50000"  # was '5e+04'
+    html = modes_table_html(compute_modes(vc.Stack.uniform(3, 0.03, 8.1e4, 1e-4)))
+    assert "e-0" not in html and "e+0" not in html and "×10⁻" in html, html
