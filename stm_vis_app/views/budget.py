@@ -446,7 +446,7 @@ class BudgetView(View):
         clo, chi = _log_range(cum["pm"], np.array([target_pm]), decades=6)
         self.cumulative.y_range.update(start=min(clo, target_pm / 3), end=max(chi, target_pm * 3))
         self.target_span.location = target_pm
-        self.target_label.update(x=float(f[-1]), y=target_pm, text=f"target {target_pm:g} pm")
+        self.target_label.update(x=float(f[-1]), y=target_pm, text=f"target {wording.number(target_pm, 6)} pm")
         fd = b.dominant_frequency_hz
         self.dominant_span.location = fd
         self.dominant_spectra_span.location = fd

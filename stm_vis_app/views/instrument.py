@@ -454,7 +454,7 @@ class InstrumentView(View):
         clo, chi = _log_range(self.cum_src.data["off"], self.cum_src.data["on"], np.array([t]), decades=6)
         self.cum.y_range.update(start=min(clo, t / 3), end=max(chi, t * 3))
         self.target_span.location = t
-        self.target_label.update(x=float(f[-1]), y=t, text=f"target {t:g} pm")
+        self.target_label.update(x=float(f[-1]), y=t, text=f"target {wording.number(t, 6)} pm")
         fv = b.validity_limit_hz
         shown = math.isfinite(fv) and fv < f[-1]
         strip = dict(x0=[max(float(fv), float(f[0]))], x1=[float(f[-1])]) if shown else dict(x0=[], x1=[])
