@@ -33,23 +33,23 @@ from functools import partial
 
 import numpy as np
 import panel as pn
-from bokeh.core.properties import value
+from bokeh.core.properties import field, value
 from bokeh.models import (
     CDSView,
     ColumnDataSource,
-    FixedTicker,
+    CustomJSTicker,
+    CustomJSTickFormatter,
     GroupFilter,
     HoverTool,
     Label,
     LabelSet,
     Legend,
     LegendItem,
-    NumeralTickFormatter,
 )
 from bokeh.plotting import figure
 
 import vis_core as vc
-from stm_vis_app import search_worker
+from stm_vis_app import search_worker, wording
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry
 from stm_vis_app.coerce import InputError, entry_text
 from stm_vis_app.compat import on_click
@@ -58,6 +58,7 @@ from stm_vis_app.rubber_inputs import measured_of
 from stm_vis_app.scheduler import MAX_SEARCHES
 from stm_vis_app.search_inputs import MATERIAL_CHOICES, RUBBER_CHOICES, SearchInputs, material_keys
 from stm_vis_app.views.budget import CSS, fmt_hz
+from stm_vis_app.views.controls import _READABLE_JS  # the page's number rule in JavaScript
 from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
@@ -153,13 +154,28 @@ def best_label_text(result: vc.DesignSearchResult) -> str:
     return f"n = {int(result.n_stages[i])}, {result.total_mass_kg[i]:.3g} kg"
 
 
-def _unit_frame(result: vc.DesignSearchResult, x: np.ndarray):
-    """(finite mask, u, v): the designs in the plot's log–log frame scaled to 0–1 over the data."""
+def requirement_x(requirement) -> float | None:
+    """Where the requirement's line stands on the plot's x: the gap target [pm] or f_req [Hz]."""
+    if isinstance(requirement, vc.GapNoiseRequirement):
+        return requirement.target_m * 1e12
+    if requirement is not None:
+        return float(requirement.freq_hz)
+    return None
+
+
+def _unit_frame(result: vc.DesignSearchResult, x: np.ndarray, requirement=None):
+    """(finite mask, u, v): the designs in the plot's log–log frame scaled to 0–1 over what the
+    plot shows: the designs and the requirement's line (a gap target of 0.0001 pm stands six
+    decades left of the designs, which then fill the right tenth of the plot)."""
     ok = np.isfinite(x) & (x > 0)
     u, v = np.full(x.shape, np.nan), np.full(x.shape, np.nan)
     if ok.any():
         lx, ly = np.log10(x[ok]), np.log10(result.total_mass_kg[ok])
-        u[ok] = (lx - lx.min()) / max(lx.max() - lx.min(), 1e-9)
+        t = requirement_x(requirement)
+        x_lo, x_hi = lx.min(), lx.max()
+        if t is not None and math.isfinite(t) and t > 0:
+            x_lo, x_hi = min(x_lo, math.log10(t)), max(x_hi, math.log10(t))
+        u[ok] = (lx - x_lo) / max(x_hi - x_lo, 1e-9)
         v[ok] = (ly - ly.min()) / max(ly.max() - ly.min(), 1e-9)
     return ok, u, v
 
@@ -169,7 +185,7 @@ def best_label_box(result: vc.DesignSearchResult, requirement=None):
     "right" of the star, "left" of it when it would run off the plot's right edge, or "above" it,
     centred, when it fits on neither side; (None, "right") without a best."""
     x, _ = x_of(result, requirement)
-    ok, u, v = _unit_frame(result, x)
+    ok, u, v = _unit_frame(result, x, requirement)
     b = result.best_index
     if b is None or not ok[b]:
         return None, "right"
@@ -186,53 +202,188 @@ def best_label_box(result: vc.DesignSearchResult, requirement=None):
 BEST_LABEL_PLACES = {"right": ("left", 12, -4), "left": ("right", -14, -4), "above": ("center", 0, 12)}
 
 
+#: A band label's (text_align, x_offset [px]) right of its design, or left of it (BAND_LABEL_BOX
+#: from the design's own position either way).
+BAND_LABEL_SIDES = {"right": ("left", 6), "left": ("right", -6)}
+
+
 def band_labels_for(result: vc.DesignSearchResult, requirement=None) -> dict:
     """One "n = k" label per band of designs (one n on one rubber), placed on the band's lightest
-    design whose label does not overlap one already placed (in the plot's log–log frame); a band
-    that lies under others all along (gap-noise bands of one total mass coincide) goes unlabelled
-    rather than printed over them; its points still say their n on hover. A label stays inside
-    the plot (past its right edge or its top it was cut). The lightest passing design's own
-    label (beside its star) is kept clear too."""
+    design whose label does not overlap one already placed (in the plot's log–log frame), right
+    of the design or, where no design of the band has room there (its right end runs past the
+    plot's right edge), left of it; a band that lies under others all along (gap-noise bands of
+    one total mass coincide) goes unlabelled rather than printed over them; its points still say
+    their n on hover. A label stays inside the plot (past its right edge or its top it was cut).
+    The lightest passing design's own label (beside its star) is kept clear too."""
     x, _ = x_of(result, requirement)
-    ok, u, v = _unit_frame(result, x)
+    ok, u, v = _unit_frame(result, x, requirement)
     if not ok.any():
-        return dict(x=[], mass=[], text=[])
+        return dict(x=[], mass=[], text=[], align=[], dx=[])
     w, h = BAND_LABEL_BOX
     boxes: list[tuple[float, float, float, float]] = []  # (left, right, bottom, top) in the plot's unit frame
     best_box, _ = best_label_box(result, requirement)
     if best_box is not None:
         boxes.append(best_box)
-    xs, ys, texts = [], [], []
+    xs, ys, texts, aligns, dxs = [], [], [], [], []
+
+    def free(box) -> bool:
+        return (0.0 <= box[0] and box[1] <= 1.0 and box[3] <= 1.0
+                and all(box[1] <= o[0] or o[1] <= box[0] or box[3] <= o[2] or o[3] <= box[2] for o in boxes))
+
     for r_i in range(len(result.rubbers)):
         for n in np.unique(result.n_stages):
             band = np.nonzero((result.n_stages == n) & (result.rubber_index == r_i) & ok)[0]
             band = band[np.argsort(result.total_mass_kg[band], kind="stable")]
-            for j in band:
-                box = (u[j], u[j] + w, v[j], v[j] + h)
-                if box[1] <= 1.0 and box[3] <= 1.0 and all(box[1] <= o[0] or o[1] <= box[0] or box[3] <= o[2] or o[3] <= box[2] for o in boxes):
-                    boxes.append(box)
-                    xs.append(float(x[j]))
-                    ys.append(float(result.total_mass_kg[j]))
-                    texts.append(f"n = {int(n)}")
+            placed = None
+            for side in ("right", "left"):  # right of the band anywhere along it, else left of it
+                for j in band:
+                    box = (u[j], u[j] + w, v[j], v[j] + h) if side == "right" else (u[j] - w, u[j], v[j], v[j] + h)
+                    if free(box):
+                        placed = j, side, box
+                        break
+                if placed:
                     break
-    return dict(x=xs, mass=ys, text=texts)
+            if placed:
+                j, side, box = placed
+                boxes.append(box)
+                xs.append(float(x[j]))
+                ys.append(float(result.total_mass_kg[j]))
+                texts.append(f"n = {int(n)}")
+                align, dx = BAND_LABEL_SIDES[side]
+                aligns.append(align)
+                dxs.append(dx)
+    return dict(x=xs, mass=ys, text=texts, align=aligns, dx=dxs)
 
 
-def log_ticks(values) -> dict:
-    """Ticks of a log axis over ``values`` (and a decade beyond each end, for panning): 1-2-5 in
-    every decade when the data span at most 2.5 decades, else one per decade; minor ticks at
-    2…9. Bokeh's own LogTicker falls back to linear ticks over spans of one or two decades,
-    which crowd the upper end of a log axis."""
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v) & (v > 0)]
-    if v.size == 0:
+#: The search plot's log ticks, chosen for the plot's own size in the browser (LOG_TICKS_JS, a
+#: CustomJSTicker, recomputed at every draw: a resize, a zoom or a new result) so that the labels
+#: never crowd and every stretch of the axis has them: 1-2-5 in every decade when the axis spans
+#: at most 2.5 decades and they fit, else every decade, else every k-th decade (the others
+#: become minor ticks). Bokeh's own LogTicker falls back to linear ticks over spans of one or two
+#: decades, which crowd the upper end of a log axis; a fixed list of ticks suits one width only
+#: (a gap target of 0.0001 pm spans 6.6 decades: every decade fits 1000 px, every other one a
+#: phone's 235 px). :func:`log_ticks` is the same choice in Python (the tests compare the two).
+TICK_FONT_PX = 11.0  # Bokeh's axis labels: 11px helvetica (Liberation Sans: Helvetica's widths)
+#: Widths of a label's characters [em]: Helvetica's digits and point; anything else (×, −, ⁻⁵)
+#: 0.6 em, wider than Helvetica's × and − (0.584 em), so that a label is never underestimated.
+TICK_DIGIT_EM, TICK_POINT_EM, TICK_OTHER_EM = 0.556, 0.278, 0.6
+#: Clear space between two neighbouring labels [px] (across: about two digits, so that "0.001
+#: 0.01" reads as two numbers; up the mass axis: a third of a line), and a label's height [px].
+TICK_GAP_PX = (12.0, 4.0)
+TICK_LABEL_HEIGHT_PX = 13.0  # an 11 px font's line
+#: Below this many px a decade has no minor ticks at 2…9 (eight ticks 4 px apart read as a bar).
+MINOR_DECADE_PX = 60.0
+#: The frame [px] assumed before Bokeh has laid the plot out (its first layout; the narrowest
+#: plot the page draws, a 390 px phone's, is ≈ 235 × 300 px): never more labels than that fits.
+NARROWEST_FRAME_PX = (225.0, 250.0)
+#: Every k-th decade tried, in order, when every decade does not fit.
+DECADE_STEPS = (1, 2, 3, 4, 5, 10, 20, 50, 100)
+
+
+def tick_text(v: float) -> str:
+    """A tick's label as the page writes numbers (vis_core.wording.number, as _READABLE_JS)."""
+    return wording.number(v)
+
+
+def tick_label_px(text: str) -> float:
+    """A label's width [px] as the ticker estimates it."""
+    em = {".": TICK_POINT_EM, **dict.fromkeys("0123456789", TICK_DIGIT_EM)}
+    return TICK_FONT_PX * sum(em.get(c, TICK_OTHER_EM) for c in text)
+
+
+def log_ticks(start: float, end: float, frame_px: float | None = None, vertical: bool = False) -> dict:
+    """The majors and minors LOG_TICKS_JS draws on a log axis from ``start`` to ``end`` over a
+    frame of ``frame_px`` (the plot's width, or its height for ``vertical``; None or NaN: not laid
+    out yet, NARROWEST_FRAME_PX)."""
+    a, b = sorted((float(start), float(end)))
+    if not (math.isfinite(a) and math.isfinite(b) and a > 0):
         return dict(ticks=[], minor_ticks=[])
-    lo, hi = np.floor(np.log10(v.min())) - 1, np.ceil(np.log10(v.max())) + 1
-    decades = 10.0 ** np.arange(lo, hi + 1)
-    steps = (1, 2, 5) if np.log10(v.max() / v.min()) <= 2.5 else (1,)
-    major = [float(f"{d * m:.12g}") for d in decades for m in steps]
-    minor = [float(f"{d * m:.12g}") for d in decades for m in range(2, 10) if m not in steps]
+    lo, hi = math.log10(a), math.log10(b)
+    fallback = NARROWEST_FRAME_PX[1 if vertical else 0]
+    px = frame_px if frame_px is not None and math.isfinite(frame_px) and frame_px > 0 else fallback
+    per_decade = px / max(hi - lo, 1e-9)
+    e0, e1 = math.floor(lo), math.ceil(hi)
+    gap = TICK_GAP_PX[1 if vertical else 0]
+
+    def at(e: int, m: int) -> float:
+        return float(f"{m}e{e}")
+
+    def shown(values):  # the labels Bokeh draws: those inside the range (a sliver's slack)
+        return [v for v in values if lo - 1e-9 <= math.log10(v) <= hi + 1e-9]
+
+    def fits(values) -> bool:
+        s = shown(values)
+        for p, q in zip(s, s[1:]):
+            need = TICK_LABEL_HEIGHT_PX + gap if vertical else (tick_label_px(tick_text(p)) + tick_label_px(tick_text(q))) / 2 + gap
+            if (math.log10(q) - math.log10(p)) * per_decade < need:
+                return False
+        return True
+
+    decades = range(e0, e1 + 1)
+    candidates = []
+    if hi - lo <= 2.5:
+        candidates.append([at(e, m) for e in decades for m in (1, 2, 5)])
+        if len(shown(candidates[0])) < 2:  # a zoom inside one decade: 1…9 if they fit
+            candidates.insert(0, [at(e, m) for e in decades for m in range(1, 10)])
+    candidates += [[at(e, 1) for e in decades if e % k == 0] for k in DECADE_STEPS]
+    major = next((c for c in candidates if fits(c)), candidates[-1])
+    taken = set(major)
+    steps = range(1, 10) if per_decade >= MINOR_DECADE_PX else (1,)
+    minor = [v for e in decades for m in steps if (v := at(e, m)) not in taken]
     return dict(ticks=major, minor_ticks=minor)
+
+
+def _log_ticks_args(fig, vertical: bool) -> dict:
+    """LOG_TICKS_JS's arguments: the constants above, so that the two choices share their numbers."""
+    return dict(fig=fig, vertical=vertical, font_px=TICK_FONT_PX, digit_em=TICK_DIGIT_EM, point_em=TICK_POINT_EM,
+                other_em=TICK_OTHER_EM, gap=TICK_GAP_PX[1 if vertical else 0], label_h=TICK_LABEL_HEIGHT_PX, minor_px=MINOR_DECADE_PX,
+                fallback=NARROWEST_FRAME_PX[1 if vertical else 0], steps=list(DECADE_STEPS))
+
+
+#: :func:`log_ticks` in the browser, for the ticker's ``major_code`` (``minor_code`` asks for the
+#: same choice's minors). ``fig.inner_width`` is unset before the first layout (reading it throws).
+LOG_TICKS_JS = _READABLE_JS + """
+    let a = Math.min(cb_data.start, cb_data.end), b = Math.max(cb_data.start, cb_data.end);
+    if (!(isFinite(a) && isFinite(b) && a > 0)) { return {ticks: [], minor: []}; }
+    const lo = Math.log10(a), hi = Math.log10(b);
+    let px = NaN;
+    try { px = vertical ? fig.inner_height : fig.inner_width; } catch (e) { px = NaN; }
+    if (!(isFinite(px) && px > 0)) { px = fallback; }
+    const per = px / Math.max(hi - lo, 1e-9);
+    const e0 = Math.floor(lo), e1 = Math.ceil(hi);
+    const at = (e, m) => Number(`${m}e${e}`);
+    const width = (t) => font_px * Array.from(t).reduce((s, c) => s + ('0123456789'.includes(c) ? digit_em : c === '.' ? point_em : other_em), 0);
+    const shown = (vs) => vs.filter((v) => lo - 1e-9 <= Math.log10(v) && Math.log10(v) <= hi + 1e-9);
+    const fits = (vs) => { const s = shown(vs);
+      for (let i = 0; i + 1 < s.length; i++) {
+        const need = vertical ? label_h + gap : (width(readable(s[i])) + width(readable(s[i + 1]))) / 2 + gap;
+        if ((Math.log10(s[i + 1]) - Math.log10(s[i])) * per < need) { return false; } }
+      return true; };
+    const decades = []; for (let e = e0; e <= e1; e++) { decades.push(e); }
+    const cands = [];
+    if (hi - lo <= 2.5) {
+      cands.push(decades.flatMap((e) => [1, 2, 5].map((m) => at(e, m))));
+      if (shown(cands[0]).length < 2) { cands.unshift(decades.flatMap((e) => [1, 2, 3, 4, 5, 6, 7, 8, 9].map((m) => at(e, m)))); }
+    }
+    for (const k of steps) { cands.push(decades.filter((e) => ((e % k) + k) % k === 0).map((e) => at(e, 1))); }
+    const major = cands.find(fits) || cands[cands.length - 1];
+    const taken = new Set(major);
+    const ms = per >= minor_px ? [1, 2, 3, 4, 5, 6, 7, 8, 9] : [1];
+    const minor = decades.flatMap((e) => ms.map((m) => at(e, m))).filter((v) => !taken.has(v));
+    return {ticks: major, minor: minor};
+"""
+
+
+def log_ticker(fig, vertical: bool = False) -> CustomJSTicker:
+    """The search plot's log ticker of one axis (its labels: :func:`tick_formatter`)."""
+    args = _log_ticks_args(fig, vertical)
+    return CustomJSTicker(args=args, major_code=f"const choose = () => {{ {LOG_TICKS_JS} }}; return choose().ticks;",
+                          minor_code=f"const choose = () => {{ {LOG_TICKS_JS} }}; return choose().minor;")
+
+
+def tick_formatter() -> CustomJSTickFormatter:
+    """Tick labels written as the page writes numbers (0.0001, 81200, 1×10⁷; no '10,000')."""
+    return CustomJSTickFormatter(code=_READABLE_JS + "    return readable(tick);\n")
 
 
 def requirement_line(result: vc.DesignSearchResult, requirement) -> tuple[dict, str]:
@@ -353,14 +504,14 @@ class SearchView(View):
     def _build_figure(self) -> None:
         self.src = ColumnDataSource(points_for_empty(), name="search-points-src")
         self.best_src = ColumnDataSource(dict(x=[math.nan], mass=[math.nan]), name="search-best-src")
-        self.band_src = ColumnDataSource(dict(x=[], mass=[], text=[]), name="search-band-labels-src")
+        self.band_src = ColumnDataSource(dict(x=[], mass=[], text=[], align=[], dx=[]), name="search-band-labels-src")
         self.fig = figure(name="search-fig", height=440, x_axis_type="log", y_axis_type="log", sizing_mode="stretch_width",
                           tools="pan,wheel_zoom,box_zoom,reset,save,tap", x_axis_label=x_label_for(None),
                           y_axis_label="total mass (plates + head) [kg]", min_border_left=70, min_border_right=16)
         self.fig.title.text = "Every design tried (n stages × plate mass)"
-        for axis in (self.fig.xaxis[0], self.fig.yaxis[0]):  # plain numbers, ticks set per result (log_ticks)
-            axis.ticker = FixedTicker(**log_ticks(np.array([0.01, 10.0])))
-            axis.formatter = NumeralTickFormatter(format="0,0.[000]")
+        for axis, vertical in ((self.fig.xaxis[0], False), (self.fig.yaxis[0], True)):  # for the plot's size (log_ticks)
+            axis.ticker = log_ticker(self.fig, vertical)
+            axis.formatter = tick_formatter()
         # One renderer per status over the same source (a legend grouped in the browser by a column,
         # legend_field, failed to paint when the source grew in the same message as other changes);
         # the marker is a column: one shape per rubber.
@@ -369,8 +520,9 @@ class SearchView(View):
                for g, c in (("passes", PASS_COLOR), ("fails", FAIL_COLOR), ("too heavy", INFEASIBLE_COLOR))]
         best = self.fig.scatter("x", "mass", source=self.best_src, marker="star", size=22, color=BEST_COLOR,
                                 line_color="#5c4400", line_width=1.5)
-        self.fig.add_layout(LabelSet(x="x", y="mass", text="text", source=self.band_src, x_offset=6, y_offset=2,
-                                     text_font_size="9pt", text_color="#24292f", background_fill_color="white",
+        # each label right or left of its design (band_labels_for's align and dx columns)
+        self.fig.add_layout(LabelSet(x="x", y="mass", text="text", source=self.band_src, x_offset=field("dx"), y_offset=2,
+                                     text_align=field("align"), text_font_size="9pt", text_color="#24292f", background_fill_color="white",
                                      background_fill_alpha=0.7, name="search-band-labels"))
         # The requirement as a line across the designs' masses: a glyph, not a Span, so that the
         # plot's range always reaches it (a target far from every design stays in view).
@@ -565,8 +717,6 @@ class SearchView(View):
             self.band_src.data = band_labels_for(result, req)
             x, label = x_of(result, req)
             self.fig.xaxis[0].axis_label = label
-            self.fig.xaxis[0].ticker.update(**log_ticks(x))
-            self.fig.yaxis[0].ticker.update(**log_ticks(result.total_mass_kg))
             self.req_src.data, req_label = requirement_line(result, req)
             self.req_item.label = value(req_label)
             several = len(result.rubbers) > 1

@@ -119,9 +119,10 @@ def test_search_inputs_are_validated(search):
     assert not search.load_best_design()  # nothing searched yet
 
 
-def check_band_labels(r, labels, x, at_least):
+def check_band_labels(r, labels, x, at_least, requirement_x=None):
     """Each "n = k" label sits on a plotted design with that n, at most one per band, and no two
-    overlap in the plot's log–log frame (the label box of views/search.py)."""
+    overlap in the plot's log–log frame (the label box of views/search.py, right or left of its
+    design; the frame spans the designs and the requirement's line at ``requirement_x``)."""
     x = np.asarray(x, dtype=float)
     assert len(labels["text"]) >= at_least
     bands = []
@@ -132,13 +133,18 @@ def check_band_labels(r, labels, x, at_least):
     assert len(set(bands)) == len(bands)
     ok = np.isfinite(x)
     lx, lm = np.log10(x[ok]), np.log10(r.total_mass_kg[ok])
-    u = (np.log10(labels["x"]) - lx.min()) / (lx.max() - lx.min())
+    x_lo, x_hi = lx.min(), lx.max()
+    if requirement_x is not None:
+        x_lo, x_hi = min(x_lo, np.log10(requirement_x)), max(x_hi, np.log10(requirement_x))
+    u = (np.log10(labels["x"]) - x_lo) / (x_hi - x_lo)
     v = (np.log10(labels["mass"]) - lm.min()) / (lm.max() - lm.min())
     w, h = search_module.BAND_LABEL_BOX
+    left = np.where(np.asarray(labels["align"]) == "right", u - w, u)  # a right-aligned label ends at its design
+    assert set(labels["align"]) <= {"left", "right"}
     for a in range(len(u)):
-        assert u[a] + w <= 1.0 + 1e-12 and v[a] + h <= 1.0 + 1e-12  # within the plot (right edge and top)
+        assert -1e-12 <= left[a] and left[a] + w <= 1.0 + 1e-12 and v[a] + h <= 1.0 + 1e-12  # within the plot
         for b in range(a):
-            assert abs(u[a] - u[b]) >= w - 1e-12 or abs(v[a] - v[b]) >= h - 1e-12
+            assert abs(left[a] - left[b]) >= w - 1e-12 or abs(v[a] - v[b]) >= h - 1e-12
 
 
 def test_search_over_several_rubbers(search):
@@ -160,7 +166,7 @@ def test_search_over_several_rubbers(search):
     assert d["rubber"][0] == "custom" and d["rubber"][-1] == RUBBER_CHOICES[1]
     np.testing.assert_array_equal(d["x"], r.isolation_frequency_hz)  # attenuation: x is the isolation frequency
     labels = s.band_src.data
-    check_band_labels(r, labels, d["x"], at_least=12)
+    check_band_labels(r, labels, d["x"], at_least=12, requirement_x=800.0)
     assert [i.visible for i in s.rubber_items] == [True, True, True]
     assert [getattr(i.label, "value", i.label) for i in s.rubber_items] == ["custom", RUBBER_CHOICES[0], RUBBER_CHOICES[1]]
     assert s.req_src.data["x"] == [800.0, 800.0] and "800 Hz" in s.req_item.label.value
@@ -189,7 +195,7 @@ def test_gap_noise_plot_shows_the_gap_rms(search):
     np.testing.assert_allclose(np.asarray(s.src.data["x"])[::7], rms, rtol=1e-4)
     assert s.fig.xaxis[0].axis_label.startswith("gap rms [pm] on VC-E") and "isolation" not in s.fig.xaxis[0].axis_label
     assert s.req_src.data["x"] == [pytest.approx(10.0)] * 2 and "10 pm" in s.req_item.label.value
-    check_band_labels(r, s.band_src.data, s.src.data["x"], at_least=1)
+    check_band_labels(r, s.band_src.data, s.src.data["x"], at_least=1, requirement_x=10.0)
     assert not any(i.visible for i in s.rubber_items)  # one rubber: no marker key
     assert "gap rms" in s.summary.object
 

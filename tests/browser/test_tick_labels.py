@@ -11,6 +11,8 @@ Fig. 5 case (the map's and the trend's K axes span the widest range, 10 to 1e5 N
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from stm_vis_testkit import browser as bh
@@ -129,3 +131,97 @@ def test_no_tick_labels_collide_or_are_cut_on_any_tab(browser, dashboard_server,
     assert {"bode-mag", "bode-phase", "map-fig", "peaks-fig", "modes-fig"} <= set(seen["design"]), seen
     assert all(seen[t] for t in ("budget", "search", "damping")), seen
     assert problems == {}, problems
+
+
+#: The search plot as drawn: its x range, frame, and each "n = k" label's box [CSS px in the canvas]
+#: as the LabelSet's own view paints it (its background's corners, noted from the path it draws
+#: on a canvas of its own, not the page's).
+BAND_BOXES_JS = """() => {
+  let fig = null, ls = null;
+  for (const d of Bokeh.documents) { fig = fig || d.get_model_by_name('search-fig'); ls = ls || d.get_model_by_name('search-band-labels'); }
+  const view = Bokeh.index.find_one(fig), fr = view.frame.bbox, lv = view.renderer_views.get(ls);
+  const real = document.createElement('canvas').getContext('2d');
+  let pts = [];
+  const ctx = new Proxy(real, {
+    get(t, k) { if (k === 'moveTo' || k === 'lineTo') return (x, y) => { pts.push([x, y]); };
+                const v = t[k]; return typeof v === 'function' ? v.bind(t) : v; },
+    set(t, k, v) { t[k] = v; return true; }});
+  const boxes = [], orig = lv._paint_text;
+  lv._paint_text = function (c, i, text, ...rest) {
+    pts = []; orig.call(this, ctx, i, text, ...rest);
+    const xs = pts.map((p) => p[0]), ys = pts.map((p) => p[1]);
+    boxes.push({text, left: Math.min(...xs), right: Math.max(...xs), top: Math.min(...ys), bottom: Math.max(...ys)});
+  };
+  try { lv._paint_data(ctx); } finally { delete lv._paint_text; }
+  return {start: fig.x_range.start, end: fig.x_range.end, inner_width: fig.inner_width, inner_height: fig.inner_height,
+          frame: {left: fr.left, right: fr.right, top: fr.top, bottom: fr.bottom}, boxes};
+}"""
+
+
+def _tick_value(text: str) -> float:
+    """A tick label's number: '0.0001', '100', '1×10⁻⁵' (the page's number rule)."""
+    text = text.replace("\u2212", "-")
+    if "×10" in text:
+        mantissa, exp = text.split("×10")
+        exp = exp.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789"))
+        return float(mantissa) * 10.0 ** int(exp)
+    return float(text)
+
+
+@pytest.mark.parametrize("screen", list(SCREENS))
+def test_search_plot_with_an_extreme_gap_target(browser, dashboard_server, screen):
+    """Gap noise with the smallest target the box takes (0.0001 pm; the designs reach 20-100 pm on
+    VC-C): the x axis spans 6.6 decades, the designs fill its right tenth. Every decade shown has
+    a labelled decade within one decade of it (on a wide screen every decade is labelled), no two
+    labels overlap or are cut, the labels are the ones views/search.py's log_ticks chooses for
+    this frame, and each "n = k" label lies inside the plot's frame, clear of the others. On
+    main before this change the decades left of 1 pm had no labels, and at 390 px the labels
+    overlapped and the n labels ran past the frame's right edge."""
+    from stm_vis_app.views import search as search_view
+    from tests.browser.test_floor_to_tip import open_tab as open_named_tab
+
+    viewport, mobile = SCREENS[screen]
+    ctx = bh.new_context(browser, viewport, mobile=mobile)
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(60_000)
+        console = bh.ConsoleLog(page)
+        bh.open_dashboard(page, f"{dashboard_server.url}?s_req=gap%20noise&s_gap=0.0001")
+        open_named_tab(page, "search")
+        runs = ftt_status(page)["searchRuns"]
+        page.locator(".btn-run-search button").first.click()
+        wait_ftt(page, "Number(d.searchRuns) > arg && d.searchState === 'done'", runs, timeout_ms=120_000)
+        page.evaluate(SCROLL_TO_JS, ["search-fig"])
+        bh.wait_for_quiet(page, quiet_ms=500)
+        canvas = canvases(page, ["search-fig"])["search-fig"]
+        drawn = page.evaluate(BAND_BOXES_JS)
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.locator(".plot-search").first.screenshot(path=str(bh.ARTIFACTS_DIR / f"search-extreme-target-{screen}.png"),
+                                                      animations="disabled", caret="hide", scale="css")
+        assert console.errors() == [], console.errors()
+    finally:
+        ctx.close()
+    assert tick_label_problems(canvas, "search-fig") == []
+    x_axis = next(a for a in canvas["axes"] if a["side"] == "below")
+    values = [_tick_value(lb["text"]) for lb in x_axis["labels"]]
+    lo, hi = math.log10(drawn["start"]), math.log10(drawn["end"])
+    assert lo < -4 + 1e-9 and hi > 2, drawn  # the target's line and the designs are both in view
+    labelled = [round(math.log10(v)) for v in values]
+    shown = range(math.ceil(lo), math.floor(hi) + 1)
+    assert all(min(abs(e - k) for k in labelled) <= 1 for e in shown), (labelled, list(shown))
+    if viewport["width"] >= 1024:  # room for every decade's label
+        assert labelled == list(shown), (labelled, list(shown))
+    assert all(math.log10(v) == pytest.approx(e, abs=1e-9) for v, e in zip(values, labelled))  # decades only
+    boxes, fr = drawn["boxes"], drawn["frame"]
+    assert len(boxes) >= 4, boxes  # the 8 bands (n = 1…8) lie at different masses
+    slack = 1.0  # px: sub-pixel text metrics and the 9pt line's rounding
+    for b in boxes:
+        assert fr["left"] - slack <= b["left"] and b["right"] <= fr["right"] + slack, (b, fr)
+        assert fr["top"] - slack <= b["top"] and b["bottom"] <= fr["bottom"] + slack, (b, fr)
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            overlap = min(a["right"], b["right"]) - max(a["left"], b["left"]), min(a["bottom"], b["bottom"]) - max(a["top"], b["top"])
+            assert not (overlap[0] > slack and overlap[1] > slack), (a, b)
+    # the ticker's choice is log_ticks's for this range and frame (the Python twin the unit tests read)
+    want = search_view.log_ticks(drawn["start"], drawn["end"], drawn["inner_width"])["ticks"]
+    assert values == pytest.approx([v for v in want if lo - 1e-9 <= math.log10(v) <= hi + 1e-9], rel=1e-9)
