@@ -222,8 +222,8 @@ class GapNoiseRequirement:
 
     def describe(self) -> str:
         return (
-            f"gap rms ≤ {number(self.target_m * 1e12, 6)} pm on {self.floor.label} with a "
-            f"{number(self.head_f0_hz, 6)} Hz, Q = {number(self.head_q, 6)} head"
+            f"gap rms ≤ {number(self.target_m * 1e12, 6)} pm on {self.floor.label} with a head resonance of "
+            f"{number(self.head_f0_hz, 6)} Hz, Q = {number(self.head_q, 6)}"
         )
 
 

@@ -105,10 +105,10 @@ def x_of(result: vc.DesignSearchResult, requirement) -> tuple[np.ndarray, str]:
     if isinstance(requirement, vc.GapNoiseRequirement):
         with np.errstate(over="ignore", invalid="ignore"):
             rms = requirement.target_m * 1e12 * 10.0 ** (-np.asarray(result.margin_db, dtype=float) / 20.0)
-        label = f"gap rms [pm] on {requirement.floor.label.split(':')[0]} (target {requirement.target_m * 1e12:g} pm)"
+        label = f"gap rms [pm] on {requirement.floor.label.split(':')[0]} (target {wording.number(requirement.target_m * 1e12, 6)} pm)"
         return np.where(np.isfinite(rms) & (rms > 0), rms, np.nan), label
     return (np.asarray(result.isolation_frequency_hz, dtype=float),
-            f"isolation frequency [Hz]: |T| stays below {result.isolation_db:g} dB above it")
+            f"isolation frequency [Hz]: |T| stays below {wording.target_label(result.isolation_db)} above it")
 
 
 def points_for(result: vc.DesignSearchResult, requirement=None) -> dict:
@@ -151,7 +151,7 @@ def best_label_text(result: vc.DesignSearchResult) -> str:
     i = result.best_index
     if i is None:
         return ""
-    return f"n = {int(result.n_stages[i])}, {result.total_mass_kg[i]:.3g} kg"
+    return f"n = {int(result.n_stages[i])}, {wording.number(result.total_mass_kg[i])} kg"
 
 
 def requirement_x(requirement) -> float | None:
@@ -386,6 +386,16 @@ def tick_formatter() -> CustomJSTickFormatter:
     return CustomJSTickFormatter(code=_READABLE_JS + "    return readable(tick);\n")
 
 
+def passing(n: int) -> str:
+    """'none passes', '1 passes', '12 pass' (how many designs meet the requirement)."""
+    return "none passes" if n == 0 else f"{n} passes" if n == 1 else f"{n} pass"
+
+
+def grams(kg: float) -> str:
+    """A plate's mass as the summary writes it: '579 g' (4 digits, the page's number rule)."""
+    return f"{wording.number(kg * 1e3, 4)} g"
+
+
 def requirement_line(result: vc.DesignSearchResult, requirement) -> tuple[dict, str]:
     """The requirement on the plot's x (gap target [pm] or f_req [Hz]) as a line over the designs'
     total masses, and its legend label."""
@@ -395,9 +405,9 @@ def requirement_line(result: vc.DesignSearchResult, requirement) -> tuple[dict, 
     span = [float(m.min()), float(m.max())]
     if isinstance(requirement, vc.GapNoiseRequirement):
         t = requirement.target_m * 1e12
-        return dict(x=[t, t], mass=span), f"required: gap rms ≤ {t:g} pm"
+        return dict(x=[t, t], mass=span), f"required: gap rms ≤ {wording.number(t, 6)} pm"
     f = requirement.freq_hz
-    return dict(x=[f, f], mass=span), f"required: isolation ≤ {f:g} Hz"
+    return dict(x=[f, f], mass=span), f"required: isolation ≤ {wording.number(f, 6)} Hz"
 
 
 def rubber_rows(result: vc.DesignSearchResult) -> list[dict]:
@@ -768,11 +778,10 @@ class SearchView(View):
             body = "<div class='note'>Set the inputs and press <b>Run search</b>.</div>"
         else:
             n_pass = int(r.passes.sum())
-            on = (f"rubber {html.escape(vc.design_space.rubber_label(r.rubber))} (K = {r.rubber.stiffness:,.7g} N/m, "
-                  f"C = {r.rubber.damping:.3g} N·s/m, η = {r.rubber.loss_factor:.3g})" if len(r.rubbers) == 1
-                  else f"{len(r.rubbers)} rubbers")
+            on = (f"rubber {html.escape(vc.design_space.rubber_label(r.rubber))} with {self._constants(r.rubber, ' = ')}"
+                  if len(r.rubbers) == 1 else f"{len(r.rubbers)} rubbers")
             head = (f"<div><b>{html.escape(r.requirement)}</b>; {on}. {len(r)} designs in "
-                    f"{self.seconds:.2f} s; {n_pass} pass.</div>")
+                    f"{self.seconds:.2f} s; {passing(n_pass)}.</div>")
             attrs += f" data-rubbers='{len(r.rubbers)}'"
             table = self._rubber_table(r) if len(r.rubbers) > 1 else ""
             if r.best_index is None:
@@ -780,8 +789,9 @@ class SearchView(View):
                 closest = ""
                 if ok.size:
                     j = int(ok[np.argmax(r.margin_db[ok])])
-                    closest = (f" Closest within the mass limit: n = {int(r.n_stages[j])}, {r.plate_mass_kg[j] * 1e3:.4g} g "
-                               f"plates{self._on(r, j)} ({r.total_mass_kg[j]:.3g} kg), margin {r.margin_db[j]:+.1f} dB.")
+                    closest = (f" Closest within the mass limit: n = {int(r.n_stages[j])}, {grams(r.plate_mass_kg[j])} "
+                               f"plates{self._on(r, j)} ({wording.number(r.total_mass_kg[j])} kg), margin "
+                               f"{wording.db(r.margin_db[j])}; {self._judged(r, j)}.")
                 body = head + table + f"<div class='fail'>No design within the limits meets the requirement.{closest}</div>"
             else:
                 i = r.best_index
@@ -790,10 +800,17 @@ class SearchView(View):
                           f" data-best-rubber='{html.escape(r.rubber_labels[i], quote=True)}'")
                 body = head + table + (
                     f"<div class='pass'>Lightest passing: n = {int(r.n_stages[i])} stages of "
-                    f"{r.plate_mass_kg[i] * 1e3:.4g} g plates{self._on(r, i)}, total {r.total_mass_kg[i]:.4g} kg; "
-                    f"margin {r.margin_db[i]:+.1f} dB; {self._judged(r, i)}; main peak {fmt_hz(float(r.resonance_hz[i]))}.</div>")
+                    f"{grams(r.plate_mass_kg[i])} plates{self._on(r, i)}, total {wording.number(r.total_mass_kg[i], 4)} kg; "
+                    f"margin {wording.db(r.margin_db[i])}; {self._judged(r, i)}; main peak {fmt_hz(float(r.resonance_hz[i]))}.</div>")
         self.summary.object = f"<div class='ftt' {attrs}>{body}</div>"
 
+
+    @staticmethod
+    def _constants(rub, eq: str = " ") -> str:
+        """'K 81200 N/m, C 3.5 N·s/m, η 0' (or with ' = '), written as the page writes numbers
+        (K to 7 digits: a typed 81234.5 reads as typed)."""
+        return (f"K{eq}{wording.number(rub.stiffness, 7)} N/m, C{eq}{wording.number(rub.damping)} N·s/m, "
+                f"η{eq}{wording.number(rub.loss_factor)}")
 
     @staticmethod
     def _on(r: vc.DesignSearchResult, i: int) -> str:
@@ -801,9 +818,9 @@ class SearchView(View):
 
     def _judged(self, r: vc.DesignSearchResult, i: int) -> str:
         """What the requirement judged for design i, in words."""
-        iso = f"isolation from {fmt_hz(float(r.isolation_frequency_hz[i]))} (at {r.isolation_db:g} dB)"
+        iso = f"isolation from {fmt_hz(float(r.isolation_frequency_hz[i]))} (at {wording.target_label(r.isolation_db)})"
         if isinstance(self.requirement, vc.GapNoiseRequirement):
-            return f"gap rms {x_of(r, self.requirement)[0][i]:.3g} pm; {iso}"
+            return f"gap rms {wording.number(x_of(r, self.requirement)[0][i])} pm; {iso}"
         return iso
 
     def _rubber_table(self, r: vc.DesignSearchResult) -> str:
@@ -814,19 +831,19 @@ class SearchView(View):
         rows = []
         for row in rubber_rows(r):
             rub = row["rubber"]
-            consts = f"K {rub.stiffness:,.7g} N/m, C {rub.damping:.3g} N·s/m, η {rub.loss_factor:.3g}"
+            consts = self._constants(rub)
             j = row["best"] if row["best"] is not None else row["closest"]
             if j is None:
                 cells = "<td colspan='5' data-label=''>none within the mass limit</td>"
             else:
-                judged = f"{x[j]:.3g} pm" if gap else fmt_hz(float(r.isolation_frequency_hz[j]))
+                judged = f"{wording.number(x[j])} pm" if gap else fmt_hz(float(r.isolation_frequency_hz[j]))
                 verdict = "<span class='pass'>lightest passing</span>" if row["best"] is not None else \
                     "<span class='fail'>none passes</span>; closest"
                 # data-label: the column's name, which a phone shows before each cell (RUBBER_TABLE_CSS)
                 cells = (f"<td data-label=''>{verdict}</td><td class='num' data-label='n'>{int(r.n_stages[j])}</td>"
-                         f"<td class='num' data-label='plates'>{r.plate_mass_kg[j] * 1e3:.4g} g</td>"
-                         f"<td class='num' data-label='total'>{r.total_mass_kg[j]:.4g} kg</td>"
-                         f"<td class='num' data-label='margin, {what}'>{r.margin_db[j]:+.1f} dB, {judged}</td>")
+                         f"<td class='num' data-label='plates'>{grams(r.plate_mass_kg[j])}</td>"
+                         f"<td class='num' data-label='total'>{wording.number(r.total_mass_kg[j], 4)} kg</td>"
+                         f"<td class='num' data-label='margin, {what}'>{wording.db(r.margin_db[j])}, {judged}</td>")
             rows.append(f"<tr><td>{row['symbol']} {html.escape(row['name'])}<div class='note'>{consts}; "
                         f"{row['passes']} pass</div></td>{cells}</tr>")
         return ("<table class='search-rubbers'><tr><th>rubber</th><th></th><th class='num'>n</th><th class='num'>plates</th>"

@@ -1,5 +1,6 @@
 """The design-search plot in odd cases (no browser): its log ticks over many decades and narrow
-frames, and the "n = k" labels when the requirement's line stands far from the designs.
+frames, the "n = k" labels when the requirement's line stands far from the designs, and the
+summary's sentences when nothing passes.
 
 The ticks are views/search.py's :func:`log_ticks`, the Python twin of the browser's ticker
 (tests/browser/test_tick_labels.py checks that the browser draws the same labels, and that
@@ -10,6 +11,7 @@ the box takes, on VC-C: the designs' gap rms are 20-110 pm, six decades right of
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -133,3 +135,33 @@ def test_band_labels_stay_in_the_frame_that_reaches_the_target(extreme):
     assert s.req_item.label.value == "required: gap rms ≤ 0.0001 pm"
     assert s.fig.xaxis[0].axis_label.startswith("gap rms [pm] on VC-C") and s.fig.xaxis[0].axis_label.endswith("(target 0.0001 pm)")
     assert r.best_index is None and not s.best_label.visible
+
+
+def test_the_summary_of_a_search_nothing_passes(extreme):
+    text = re.sub(r"<[^>]+>", "", extreme.summary.object)
+    assert "with a head resonance of 8000 Hz, Q = 10" in text  # not "with a 8000 Hz, Q = 10 head"
+    assert "with K = 81200 N/m, C = 3.5 N·s/m, η = 0." in text and "81,200" not in text and ") (" not in text
+    assert "none passes." in text and "0 pass" not in text
+    m = re.search(r"margin (\S+) dB; gap rms (\S+) pm", text)
+    assert m and m.group(1).startswith("\u2212"), text  # a real minus, and what the closest design reaches
+    assert float(m.group(2)) > 1e-4
+    assert "-" not in text.replace("VC-C", "").replace("−", ""), text  # no hyphen for a minus
+
+
+def test_the_rubber_table_writes_k_as_the_page_does():
+    p = Page()
+    try:
+        p.open_tab("search")
+        s = p.views["search"]
+        assert s.inputs_part.submit(requirement="gap noise", target_pm=1e-4, max_stages=3, n_plate_masses=6,
+                                    materials="viton_ligo_hysteretic")
+        assert s.run()
+        text = re.sub(r"<[^>]+>", " ", s.summary.object)
+        assert "K 81200 N/m, C 3.5 N·s/m, η 0;" in text and "81,200" not in text
+        assert "none passes" in text and "\u2212" in text
+    finally:
+        p.close()
+
+
+def test_passing_counts_read_as_words():
+    assert [sv.passing(n) for n in (0, 1, 2, 480)] == ["none passes", "1 passes", "2 pass", "480 pass"]

@@ -501,7 +501,7 @@ def test_search_shows_the_rubber_it_will_use_and_the_closest_design(search):
     assert not s.best_item.visible  # nothing passes: the legend names no "lightest passing" star
     r = s.result
     best_margin = max(m for m, ok in zip(r.margin_db, r.feasible) if ok)
-    assert f"{best_margin:+.1f} dB" in s.summary.object
+    assert f"{best_margin:+.1f} dB".replace("-", "\u2212") in s.summary.object  # a real minus, as the page writes
 
 
 def test_large_search_runs_in_a_child_process(search, monkeypatch):
