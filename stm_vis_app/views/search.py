@@ -789,8 +789,9 @@ class SearchView(View):
                 closest = ""
                 if ok.size:
                     j = int(ok[np.argmax(r.margin_db[ok])])
+                    # "total …" after the rubber: "on viton hysteretic (η 0.3) (4.63 kg)" read as two asides
                     closest = (f" Closest within the mass limit: n = {int(r.n_stages[j])}, {grams(r.plate_mass_kg[j])} "
-                               f"plates{self._on(r, j)} ({wording.number(r.total_mass_kg[j])} kg), margin "
+                               f"plates{self._on(r, j)}, total {wording.number(r.total_mass_kg[j])} kg; margin "
                                f"{wording.db(r.margin_db[j])}; {self._judged(r, j)}.")
                 body = head + table + f"<div class='fail'>No design within the limits meets the requirement.{closest}</div>"
             else:

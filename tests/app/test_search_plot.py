@@ -159,6 +159,8 @@ def test_the_rubber_table_writes_k_as_the_page_does():
         text = re.sub(r"<[^>]+>", " ", s.summary.object)
         assert "K 81200 N/m, C 3.5 N·s/m, η 0;" in text and "81,200" not in text
         assert "none passes" in text and "\u2212" in text
+        assert re.search(r"Closest within the mass limit: n = \d+, [\d.]+ g plates on [^;]+, total [\d.]+ kg; margin", text), text
+        assert ") (" not in text  # "on viton hysteretic (η 0.3) (4.63 kg)" read as two asides
     finally:
         p.close()
 
