@@ -181,12 +181,8 @@ def test_search_plot_with_an_extreme_gap_target(browser, dashboard_server, scree
     from tests.browser.test_floor_to_tip import open_tab as open_named_tab
 
     viewport, mobile = SCREENS[screen]
-    ctx = bh.new_context(browser, viewport, mobile=mobile)
-    try:
-        page = ctx.new_page()
-        page.set_default_timeout(60_000)
-        console = bh.ConsoleLog(page)
-        bh.open_dashboard(page, f"{dashboard_server.url}?s_req=gap%20noise&s_gap=0.0001")
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?s_req=gap%20noise&s_gap=0.0001", viewport,
+                           mobile=mobile) as (page, console):
         open_named_tab(page, "search")
         runs = ftt_status(page)["searchRuns"]
         page.locator(".btn-run-search button").first.click()
@@ -199,8 +195,6 @@ def test_search_plot_with_an_extreme_gap_target(browser, dashboard_server, scree
         page.locator(".plot-search").first.screenshot(path=str(bh.ARTIFACTS_DIR / f"search-extreme-target-{screen}.png"),
                                                       animations="disabled", caret="hide", scale="css")
         assert console.errors() == [], console.errors()
-    finally:
-        ctx.close()
     assert tick_label_problems(canvas, "search-fig") == []
     x_axis = next(a for a in canvas["axes"] if a["side"] == "below")
     values = [_tick_value(lb["text"]) for lb in x_axis["labels"]]
