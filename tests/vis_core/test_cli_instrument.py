@@ -1,7 +1,8 @@
 """``stm-vis chain``, ``loop``, ``instrument`` and ``chain-presets`` against the API, and their refusals.
 
 The reference is the vis_core API on the same design: the CLI must write exactly what the API
-computes (CSV uses repr(), which round-trips float64, so equality is exact), and refuse bad
+computes (CSV uses repr(), which round-trips float64, so equality is exact, except where a sum's
+last bit can differ between two runs: see the budget test), and refuse bad
 designs and flags with the flag or field named and exit status 2.
 """
 
@@ -136,17 +137,21 @@ def test_instrument_summary_is_the_apis_budget(capsys, design):
     assert code == 0
     header, body = table(out)
     row = dict(zip(header, body[0]))
-    assert float(row["gap_rms_loop_off_pm"]) == b.gap_rms_loop_off_m * 1e12
-    assert float(row["gap_rms_loop_on_pm"]) == b.gap_rms_loop_on_m * 1e12
-    assert float(row["topography_rms_pm"]) == b.topography_rms_m * 1e12
+    # The CSV round-trips float64 (repr), but the budget is a sum of many terms, and numpy's SIMD
+    # reductions may add them in an order that depends on the arrays' memory alignment: the same
+    # budget computed twice in one process has differed in its last bit (0.3301609883902116 against
+    # …115 pm, seen on one machine and not another). So the rms values agree to 1e-15 (≈ 5 ulp).
+    assert float(row["gap_rms_loop_off_pm"]) == pytest.approx(b.gap_rms_loop_off_m * 1e12, rel=1e-15, abs=0)
+    assert float(row["gap_rms_loop_on_pm"]) == pytest.approx(b.gap_rms_loop_on_m * 1e12, rel=1e-15, abs=0)
+    assert float(row["topography_rms_pm"]) == pytest.approx(b.topography_rms_m * 1e12, rel=1e-15, abs=0)
     assert (float(row["band_low_hz"]), float(row["band_high_hz"])) == b.band_hz
-    assert float(row["phase_margin_deg"]) == b.loop_margins.phase_margin_deg
+    assert float(row["phase_margin_deg"]) == pytest.approx(b.loop_margins.phase_margin_deg, rel=1e-15, abs=0)
     assert "feedback on" in meta(out)["verdict"] and "pm rms" in meta(out)["verdict"]
     code, out, _ = run(capsys, "instrument", "--design", design, "--loop-off", "--summary", "--format", "json")
     data = json.loads(out)
     row = dict(zip(data["columns"], data["rows"][0]))
     assert row["gap_rms_loop_on_pm"] is None and row["passes_loop_on"] is None  # NaN and None as JSON null
-    assert row["gap_rms_loop_off_pm"] == b.gap_rms_loop_off_m * 1e12
+    assert row["gap_rms_loop_off_pm"] == pytest.approx(b.gap_rms_loop_off_m * 1e12, rel=1e-15, abs=0)  # (as above)
 
 
 def test_instrument_psd_table_and_preset_band(capsys):
