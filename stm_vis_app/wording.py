@@ -11,8 +11,14 @@ from __future__ import annotations
 
 import math
 
-from vis_core.wording import (  # noqa: F401 - the one number rule, re-exported
-    MINUS, byte_count, count, data_size, exact, number, size_and_limit, written)
+from vis_core.wording import MINUS, byte_count, count, data_size, exact, in_units, number, size_and_limit, written  # noqa: F401 - the one number rule, re-exported
+
+#: The units the page writes frequencies [Hz] and lengths [m] in ((name, scale), largest first).
+FREQUENCY_UNITS = (("MHz", 1e6), ("kHz", 1e3), ("Hz", 1.0))
+#: A static sag: a rubber pad's compression, from a fraction of a µm to a crushed metre-high pad.
+SAG_UNITS = (("m", 1.0), ("cm", 1e-2), ("mm", 1e-3), ("µm", 1e-6))
+#: A displacement of the noise budget: a floor's µm down to a gap's fm (an undamped gap: metres).
+DISPLACEMENT_UNITS = (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9), ("pm", 1e-12), ("fm", 1e-15))
 
 
 def plain(x: float) -> str:
@@ -23,20 +29,21 @@ def plain(x: float) -> str:
 
 
 def hz(x: float, digits: int = 3) -> str:
-    """A finite frequency [Hz] as '63 Hz' / '9.25 kHz' / '1.2 MHz'; '—' for anything else
-    (callers that can meet 0, ∞ or NaN say what those mean: see the functions below)."""
-    if not math.isfinite(x):
-        return "—"
-    if abs(x) >= 1e6:
-        return f"{number(x / 1e6, digits)} MHz"
-    if abs(x) >= 1e3:
-        return f"{number(x / 1e3, digits)} kHz"
-    return f"{number(x, digits)} Hz"
+    """A finite frequency [Hz] as '63 Hz' / '9.25 kHz' / '1.2 MHz' (999.96 Hz is '1 kHz', never
+    '1000 Hz'); '—' for anything else (callers that can meet 0, ∞ or NaN say what those mean: see
+    the functions below)."""
+    return in_units(x, FREQUENCY_UNITS, digits)
 
 
 def db(x: float, digits: int = 1) -> str:
-    """A gain in dB with its sign ('+34.2 dB', '−120 dB')."""
-    return f"{x:+.{digits}f} dB".replace("-", MINUS)
+    """A gain in dB with its sign ('+34.2 dB', '−120 dB'); one that rounds to zero is '0 dB' (a
+    person writes no sign on nothing: '+0.0 dB' and '−0.0 dB' both meant it); '—' for NaN or ∞."""
+    if not math.isfinite(x):
+        return "—"
+    text = f"{x:+.{digits}f}"
+    if float(text) == 0:
+        return "0 dB"
+    return f"{text} dB".replace("-", MINUS)
 
 
 def target_label(target_db: float) -> str:
@@ -146,19 +153,16 @@ def two_head_figures(*, rule_hz: float, target_db: float, floor_f0_hz: float, fl
 # ----------------------------------------------------------------------------------------------
 
 def length(x_m: float, digits: int = 3) -> str:
-    """A length [m] as '92.5 µm' / '1.23 mm' / '4.5 cm' / '981 m'."""
-    if not math.isfinite(x_m):
-        return "—"
-    a = abs(x_m)
-    if a == 0:
+    """A length [m] as '92.5 µm' / '1.23 mm' / '4.5 cm' / '981 m' (9.9996 mm is '1 cm', never
+    '10 mm'; 0.9995 m '1 m')."""
+    if x_m == 0:
         return "0 m"
-    if a < 1e-3:
-        return f"{number(x_m * 1e6, digits)} µm"
-    if a < 1e-2:
-        return f"{number(x_m * 1e3, digits)} mm"
-    if a < 1.0:
-        return f"{number(x_m * 1e2, digits)} cm"
-    return f"{number(x_m, digits)} m"
+    return in_units(x_m, SAG_UNITS, digits)
+
+
+def displacement(x_m: float, digits: int = 3) -> str:
+    """A displacement [m] as '2.78 m' / '253 mm' / '0.42 pm' (0.9995 m is '1 m', never '1000 mm')."""
+    return in_units(x_m, DISPLACEMENT_UNITS, digits)
 
 
 def percent(x: float) -> str:

@@ -42,7 +42,7 @@ from .errors import StackValueError
 from .feedback import FeedbackLoop, LoopMargins
 from .floor import FloorSpectrum, criterion_spectrum, default_frequency_grid
 from .head import DEFAULT_HEAD_Q, PAPER_HEAD_F0_HZ, head_transfer
-from .wording import number
+from .wording import in_units, number
 
 #: Default frequency range [Hz] of a budget on a named floor criterion (as vis_core.floor's grid).
 DEFAULT_RANGE_HZ = (0.5, 20_000.0)
@@ -258,13 +258,10 @@ class InstrumentBudget:
 
 
 def _fmt_m(x: float) -> str:
-    """A displacement [m] in pm, nm or µm, three significant digits."""
+    """A displacement [m] in pm, nm, µm or mm, three significant digits (999.96 pm reads '1 nm')."""
     if not math.isfinite(x):
         return "n/a"
-    for scale, unit in ((1e-9, "pm"), (1e-6, "nm")):
-        if abs(x) < scale:
-            return f"{number(x / scale * 1e3)} {unit}"
-    return f"{number(x * 1e6)} µm"
+    return in_units(x, (("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9), ("pm", 1e-12)))
 
 
 def _band_text(band) -> str:
@@ -272,7 +269,8 @@ def _band_text(band) -> str:
 
 
 def _fmt_hz(f: float) -> str:
-    return f"{number(f / 1e3, 4)} kHz" if f >= 1e3 else f"{number(f, 4)} Hz"
+    """A frequency to 4 significant digits: '0.5 Hz', '20 kHz' (999.96 Hz reads '1 kHz')."""
+    return in_units(f, (("MHz", 1e6), ("kHz", 1e3), ("Hz", 1.0)), 4)
 
 
 def _floor_spectrum(floor, freq_range_hz) -> FloorSpectrum:

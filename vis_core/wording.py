@@ -8,6 +8,7 @@ and a count agrees with its noun ("1 pair", "2 pairs").
 * :func:`number` - ``x`` to a few significant digits: 81200, 0.026, 1.2×10⁻⁵, 1×10⁹.
 * :func:`exact` - ``x`` as read, every digit it has (up to 15): 123456789, 2.5, 1×10⁹ (for a
   refused value, which the message must not round into a valid one).
+* :func:`in_units` - ``x`` in the unit a person would pick: 0.9995 m reads '1 m', not '1000 mm'.
 * :func:`count` - "1 load–deflection pair", "3 load–deflection pairs".
 * :func:`data_size`, :func:`byte_count`, :func:`size_and_limit` - "2.1 MB", "2,000,000 bytes" (a file
   too large and its limit).
@@ -63,6 +64,24 @@ def exact(x: float) -> str:
     if "e" not in text and abs(x) >= WRITTEN_OUT_BELOW:  # a long whole part (1000000000.5): keep it
         return text.replace("-", MINUS)
     return written(text)
+
+
+def in_units(x: float, units, digits: int = 3) -> str:
+    """``x`` (in the base unit, scale 1) written in one of ``units`` ((name, scale) pairs, any
+    order), to ``digits`` significant digits: the largest unit in which the *rounded* number is at
+    least 1. Choosing by the rounded number, not by ``x`` itself, is what keeps a value that
+    rounds up across a unit boundary out of '1000 mm' (0.9995 m reads '1 m', 999.96 Hz '1 kHz',
+    9.9996 mm '1 cm'): below the largest unit the number shown is always under the next unit's
+    scale. Below the smallest unit (and 0) the smallest unit is used ('0.5 fm'); '—' for NaN or ∞."""
+    x = float(x)
+    if not math.isfinite(x):
+        return "—"
+    ordered = sorted(units, key=lambda unit: -unit[1])
+    for name, scale in ordered:
+        if abs(float(f"{x / scale:.{digits}g}")) >= 1:
+            return f"{number(x / scale, digits)} {name}"
+    name, scale = ordered[-1]
+    return f"{number(x / scale, digits)} {name}"
 
 
 def count(n: int, singular: str, plural: str | None = None) -> str:

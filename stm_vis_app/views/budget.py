@@ -68,13 +68,10 @@ def esc(x) -> str:
 
 
 def fmt_len(x_m: float) -> str:
-    """A displacement with a readable SI prefix."""
-    if not math.isfinite(x_m):
-        return "—"
-    for unit, scale in (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9), ("pm", 1e-12), ("fm", 1e-15)):
-        if abs(x_m) >= scale:  # an undamped stack's gap can reach metres: '2.78 m', never '2.78e+03 mm'
-            return f"{wording.number(x_m / scale)} {unit}"
-    return f"{wording.number(x_m / 1e-15)} fm"
+    """A displacement with a readable SI prefix: an undamped stack's gap can reach metres ('2.78 m',
+    never '2.78e+03 mm'), and one that rounds up to the next unit is written in it (0.9995 m reads
+    '1 m', never '1000 mm')."""
+    return wording.displacement(x_m)
 
 
 def fmt_hz(x: float) -> str:

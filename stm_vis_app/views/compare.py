@@ -147,15 +147,6 @@ def _per_stage(values, unit: str) -> str:
     return f"{_num(min(values))}–{_num(max(values))}{unit} (per stage)"
 
 
-def _length(x_m: float) -> str:
-    if not math.isfinite(x_m):
-        return "—"
-    for unit, scale in (("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9), ("pm", 1e-12)):
-        if abs(x_m) >= scale:
-            return f"{x_m / scale:.3g} {unit}"
-    return f"{x_m / 1e-15:.3g} fm"
-
-
 def _db(x: float) -> str:
     if x == math.inf:
         return "unbounded (undamped)"
@@ -185,7 +176,7 @@ def table_rows(columns: list[DesignNumbers], target_db: float, budget: BudgetSpe
     if budget is not None:
         rows.append(Row(f"noise budget: {budget.floor.label}, head f0 {wording.hz(budget.head_f0_hz)}, Q {budget.head_q:g}",
                         tuple("" for _ in columns), True))
-        rows.append(row("gap rms", lambda c: UNBOUNDED if c.gap_rms_m == math.inf else _length(c.gap_rms_m)))
+        rows.append(row("gap rms", lambda c: UNBOUNDED if c.gap_rms_m == math.inf else wording.displacement(c.gap_rms_m)))
         rows.append(row(f"verdict (target {budget.target_pm:g} pm)",
                         lambda c: "—" if c.passes is None else ("passes" if c.passes else "fails")))
     return rows

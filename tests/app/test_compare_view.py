@@ -132,3 +132,16 @@ def test_every_cell_is_named_by_its_design_for_a_phone(page):
     assert len(rows) >= 12
     for cells in rows:
         assert re.findall(r'<td data-label="(.*?)">', cells) == names
+
+
+def test_a_gain_that_rounds_to_zero_is_written_0_db(page):
+    # One stage, K = 10⁶ N/m on 0.03 kg: f0 = 919 Hz, so at 10 Hz |T| = 1/(1 − (10/919)²), +0.001 dB,
+    # which the table wrote '+0.0 dB'; with the design itself pinned every signed cell is checked.
+    assert page.state.design.submit(n=1, mass=0.03, stiffness=1e6, damping=0.1, loss_factor=0.0)
+    assert page.state.pin_current("itself")
+    _, rows = table(page.views["compare"].table.object)
+    assert rows["gain at 10 Hz"] == ["0 dB", "0 dB"]
+    for label, cells in rows.items():
+        for cell in cells:
+            assert not re.search(r"[+\-−]0(\.0*)? dB", cell), (label, cell)  # no sign on nothing
+            assert "-" not in cell, (label, cell)  # a real minus sign, never a hyphen

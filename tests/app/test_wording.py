@@ -190,3 +190,64 @@ def test_the_key_strip_and_the_design_tab_read_well_for_odd_designs(design):
             assert keys.drawn["main-peak gain"] == "unbounded (undamped)"
     finally:
         page.close()
+
+
+# --- Every unit boundary: a number that rounds up to 1000 of a unit is written in the next ------
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from stm_vis_app.views.budget import fmt_len  # noqa: E402
+
+_SUPER = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+
+
+def read_back(text: str, units) -> tuple[float, float]:
+    """(the printed number, its unit's scale) of a text such as '−1.2 mm' or '9.25 kHz'."""
+    value, name = text.rsplit(" ", 1)
+    value = value.replace("−", "-")
+    if "×10" in value:
+        mantissa, exponent = value.split("×10")
+        value = f"{mantissa}e{exponent.translate(_SUPER)}"
+    return float(value), dict(units)[name]
+
+
+@pytest.mark.parametrize(("fn", "x", "text"), [
+    (fmt_len, 0.9995, "1 m"),  # the gap the browser walk found as '1000 mm'
+    (fmt_len, 0.99996e-3, "1 mm"), (fmt_len, 0.99996e-6, "1 µm"), (fmt_len, 0.9996e-12, "1 pm"),
+    (fmt_len, 0.9994, "999 mm"),
+    (wording.hz, 999.6, "1 kHz"), (wording.hz, 999_600.0, "1 MHz"), (wording.hz, 999.4, "999 Hz"),
+    (wording.length, 0.9995, "1 m"), (wording.length, 9.9996e-3, "1 cm"), (wording.length, 0.99996e-3, "1 mm"),
+    (wording.length, 0.0, "0 m"),
+])
+def test_a_number_that_rounds_up_is_written_in_the_next_unit(fn, x, text):
+    assert fn(x) == text
+
+
+@pytest.mark.parametrize(("fn", "units", "lo", "hi"), [
+    (wording.hz, wording.FREQUENCY_UNITS, 1.0, 999.0e6),  # 1 Hz to just under 1000 MHz
+    (wording.length, wording.SAG_UNITS, 1e-6, 999.0),  # 1 µm to just under 1000 m
+    (fmt_len, wording.DISPLACEMENT_UNITS, 1e-15, 999.0),  # 1 fm to just under 1000 m
+], ids=["hz", "sag length", "gap length"])
+def test_every_unit_shows_a_number_under_1000_that_reads_back(fn, units, lo, hi):
+    # Over the whole range of each formatter (log-uniform, every unit boundary in it): the number
+    # shown is in [1, 1000) of its unit, and reads back within 3 significant digits' rounding:
+    # half a unit of the third digit, at most 5e-3 of a number whose first digit is ≥ 1; the
+    # 1e-12 on top is float noise of x/scale, not rounding.
+    @given(e=st.floats(min_value=math.log10(lo), max_value=math.log10(hi)), negative=st.booleans())
+    def check(e, negative):
+        x = (-1 if negative else 1) * 10.0 ** e
+        shown, scale = read_back(fn(x), units)
+        assert 1 <= abs(shown) < 1000, (x, fn(x))
+        assert shown * scale == pytest.approx(x, rel=5e-3 + 1e-12), (x, fn(x))
+
+    check()
+
+
+# --- A gain that rounds to zero has no sign -------------------------------------------------------
+
+@pytest.mark.parametrize(("x", "text"), [(0.0, "0 dB"), (-0.0, "0 dB"), (0.04, "0 dB"), (-0.049, "0 dB"),
+                                         (0.06, "+0.1 dB"), (-0.06, "−0.1 dB"), (34.2, "+34.2 dB"),
+                                         (-120.0, "−120.0 dB"), (math.nan, "—"), (math.inf, "—")])
+def test_a_gain_that_rounds_to_zero_reads_0_db(x, text):
+    assert wording.db(x) == text

@@ -34,3 +34,48 @@ def test_counts_agree_with_their_noun():
     assert count(0, "sample") == "0 samples"
     assert count(1, "dataset 58", "datasets 58") == "1 dataset 58"
     assert count(3, "dataset 58", "datasets 58") == "3 datasets 58"
+
+
+# --- in_units: a value that rounds up across a unit boundary is written in the next unit --------
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from vis_core.wording import in_units  # noqa: E402
+
+LENGTHS = (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6))
+_SUPER = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+
+
+def read_back(text: str, units) -> tuple[float, float]:
+    """(the printed number, its unit's scale) of an in_units text such as '−1.2 mm'."""
+    value, name = text.rsplit(" ", 1)
+    value = value.replace("−", "-")
+    if "×10" in value:
+        mantissa, exponent = value.split("×10")
+        value = f"{mantissa}e{exponent.translate(_SUPER)}"
+    return float(value), dict(units)[name]
+
+
+@pytest.mark.parametrize(("x", "text"), [
+    (0.9995, "1 m"), (0.9994, "999 mm"), (0.99996e-3, "1 mm"), (-0.9995, "−1 m"), (1.0, "1 m"), (999e-3, "999 mm"),
+    (2.5e-9, "0.0025 µm"),  # below the smallest unit: its unit, not a bigger one
+    (2500.0, "2500 m"),  # above the largest: its unit (there is no bigger one to go to)
+    (0.0, "0 µm"), (math.nan, "—"), (math.inf, "—"),
+])
+def test_in_units_goes_to_the_next_unit_when_the_number_rounds_up_to_it(x, text):
+    assert in_units(x, LENGTHS) == text
+
+
+@given(x=st.floats(min_value=1e-6, max_value=990.0, allow_nan=False, allow_infinity=False),
+       digits=st.integers(min_value=2, max_value=5), negative=st.booleans())
+def test_in_units_prints_a_number_under_1000_that_reads_back_within_its_rounding(x, digits, negative):
+    # From the smallest unit up to 990 of the largest (which rounds under 1000 even to 2 digits;
+    # beyond the largest unit there is none to go to), the number shown is in [1, 1000)
+    # of its unit, and reads back within the rounding to `digits` significant digits: half a unit
+    # of the last digit is at most 5×10^-digits of a number whose first digit is at least 1.
+    # The 1e-12 beyond that is float noise of x/scale (a few ulps), not rounding.
+    x = -x if negative else x
+    shown, scale = read_back(in_units(x, LENGTHS, digits), LENGTHS)
+    assert 1 <= abs(shown) < 1000, (x, shown)
+    assert shown * scale == pytest.approx(x, rel=5 * 10.0 ** -digits + 1e-12)
