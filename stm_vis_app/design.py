@@ -201,14 +201,47 @@ def per_stage(values: dict, name: str) -> list:
     return listed + [values[SCALAR_OF_LIST[name]]] * (n - len(listed))
 
 
+#: How the note on a discarded table names each per-stage column, and its unit.
+LOST_COLUMNS = {"masses": ("masses", "kg"), "stiffnesses": ("stiffnesses", "N/m"), "dampings": ("dampings", "N·s/m"),
+                "loss_factors": ("loss factors η", "")}
+#: Runs of equal stages the note names one by one ('0.026 kg on stages 1–5 and 0.636 kg on stage
+#: 6'); a column with more is summed up by its range ('12 values, 0.01 to 0.5 kg'), so that the
+#: note stays a few lines for any n up to N_MAX (at most DISCARDED_NOTE_MAX_CHARS).
+NAMED_RUNS = 2
+DISCARDED_NOTE_MAX_CHARS = 500
+
+
+def _runs_words(values: list, unit: str) -> str:
+    """A per-stage column in a few words: '81200 N/m on every stage', '0.026 kg on stages 1–5 and
+    0.636 kg on stage 6', or its range when it has more than NAMED_RUNS runs of equal stages."""
+    unit = f" {unit}" if unit else ""
+    runs: list[list] = []  # [value, first stage, last stage], stages counted from 1 on the base
+    for i, v in enumerate(values, 1):
+        if runs and float(runs[-1][0]) == float(v):
+            runs[-1][2] = i
+        else:
+            runs.append([v, i, i])
+    if len(runs) == 1:
+        return f"{plain(values[0])}{unit} on every stage"
+    if len(runs) <= NAMED_RUNS:
+        return " and ".join(f"{plain(v)}{unit} on " + (f"stage {a}" if a == b else f"stages {a}–{b}") for v, a, b in runs)
+    return f"{len({float(v) for v in values})} values, {plain(min(values))} to {plain(max(values))}{unit}"
+
+
 def discarded_table(previous: dict, now: dict) -> str:
-    """The note shown when uniform mode replaced a per-stage table (values before and after)."""
-    masses = per_stage(previous, "masses")
-    top = masses[-1] if len(set(masses)) > 1 else None
+    """The note shown when uniform mode replaced a per-stage table: the values every stage has now,
+    and what the table held that is gone (each column that differs from its new value)."""
     kept = (f"every stage now has M = {plain(now['mass'])} kg, K = {plain(now['stiffness'])} N/m, "
             f"C = {plain(now['damping'])} N·s/m, η = {plain(now['loss_factor'])}")
-    lost = f" (the {plain(top)} kg top plate is gone)" if top is not None else ""
-    return f"Uniform mode: {kept}{lost}. “Undo” brings the per-stage table back."
+    lost = []
+    for name, (words, unit) in LOST_COLUMNS.items():
+        values = per_stage(previous, name)
+        if any(float(v) != float(now[SCALAR_OF_LIST[name]]) for v in values):
+            lost.append(f"{words} ({_runs_words(values, unit)})")
+    if not lost:
+        return f"Uniform mode: {kept}. “Undo” brings the per-stage table back."
+    gone = lost[0] if len(lost) == 1 else ", ".join(lost[:-1]) + " and " + lost[-1]
+    return f"Uniform mode: {kept}. The per-stage {gone} are gone; “Undo” brings them back."
 
 
 def resized(listed: list, n: int, fill: float) -> list:

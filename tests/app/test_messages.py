@@ -127,7 +127,7 @@ def test_the_note_about_a_replaced_table_lasts_until_the_next_change(page):
     st, m = page.state, page.messages
     assert st.apply_preset("fig6")
     assert st.design.submit(mode="uniform")
-    assert "top plate is gone" in m.note_text
+    assert "The per-stage masses (0.026 kg on stages 1–5 and 0.636 kg on stage 6) are gone" in m.note_text
     assert st.design.submit(n=4)
     assert m.note_text == ""
 

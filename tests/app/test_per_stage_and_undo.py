@@ -47,11 +47,45 @@ def test_leaving_per_stage_mode_says_what_it_replaced_and_undo_restores_it(page)
     assert st.design.submit(mode="uniform")
     assert st.design.stack.is_uniform
     note = page.messages.note_text
-    assert "0.636 kg top plate" in note and "Undo" in note, note
+    assert ("every stage now has M = 0.026 kg, K = 81200 N/m, C = 3.5 N·s/m, η = 0. The per-stage masses "
+            "(0.026 kg on stages 1–5 and 0.636 kg on stage 6) are gone") in note and "Undo" in note, note
     assert page.messages.note.visible
     assert st.design.undo()
     assert st.design.mode == "per stage" and st.design.table_rows() == table
     assert page.messages.note_text == ""  # the note no longer applies
+
+
+def test_the_note_names_every_column_the_table_held_in_a_few_lines(page):
+    # Every column that differs from its new uniform value is named; one value on every stage,
+    # two runs of equal stages one by one, more by their range, so that the note stays short.
+    st = page.state
+    assert st.design.submit(mode="per stage", n=5, masses=[0.1, 0.2, 0.3, 0.4, 0.5], stiffnesses=[9e4] * 5,
+                            dampings=[1.0, 1.0, 2.0, 2.0, 2.0], loss_factors=[0.0] * 5)
+    assert st.design.submit(mode="uniform", mass=0.03, stiffness=8e4, damping=3.5, loss_factor=0.0)
+    note = page.messages.note_text
+    assert ("The per-stage masses (5 values, 0.1 to 0.5 kg), stiffnesses (90000 N/m on every stage) and dampings "
+            "(1 N·s/m on stages 1–2 and 2 N·s/m on stages 3–5) are gone; “Undo” brings them back.") in note, note
+    assert "loss factors" not in note  # η = 0 on every stage, as now: nothing of it is gone
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_note_stays_short_for_any_table_up_to_the_largest_n(seed):
+    # The worst case for its length: N_MAX stages, every value different and as long as plain()
+    # writes them (6 digits and ×10ⁿ), in every column.
+    import random
+
+    from stm_vis_app.design import DISCARDED_NOTE_MAX_CHARS, N_MAX, discarded_table
+
+    rnd = random.Random(seed)
+    def column():
+        return [rnd.uniform(1, 9.99999) * 10.0 ** rnd.randint(-5, -4) for _ in range(N_MAX)]
+    previous = {"n": N_MAX, "mass": 1.0, "stiffness": 1.0, "damping": 1.0, "loss_factor": 1.0, "masses": column(),
+                "stiffnesses": column(), "dampings": column(), "loss_factors": column()}
+    now = {"mass": 1.23457e-5, "stiffness": 1.23457e-5, "damping": 1.23457e-5, "loss_factor": 1.23457e-5}
+    note = discarded_table(previous, now)
+    assert len(note) <= DISCARDED_NOTE_MAX_CHARS, (len(note), note)
+    for words in ("masses", "stiffnesses", "dampings", "loss factors η"):
+        assert f"{words} ({N_MAX} values, " in note, note
 
 
 def test_per_stage_from_uniform_starts_from_what_the_page_shows(page):
