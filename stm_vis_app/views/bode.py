@@ -517,7 +517,7 @@ class BodeMarkersView(View):
         # bottom-left legend and of the curves, which are far above the target there.
         iso_now = keys.isolation_hz
         mid = math.sqrt(lo * iso_now) if math.isfinite(iso_now) and lo < iso_now <= hi else math.sqrt(lo * hi)
-        bode.target_label.update(x=hi if room_below else mid, y=t, text=f"target {t:g} dB",
+        bode.target_label.update(x=hi if room_below else mid, y=t, text=f"target {wording.target_label(t)}",
                                  text_align="right" if room_below else "center", x_offset=-4 if room_below else 0)
         iso = keys.isolation_hz
         shown = math.isfinite(iso) and lo <= iso <= hi

@@ -83,7 +83,7 @@ def key_values(keys, target_db: float) -> dict:
         "first resonance": fmt_hz(k.first_resonance_hz),
         "main peak": wording.main_peak_frequency(k.main_peak_hz),
         "main-peak gain": wording.main_peak_gain(k.main_peak_db, k.main_peak_hz),
-        f"isolation at {target_db:g} dB": wording.isolation(k.isolation_hz),
+        f"isolation at {wording.target_label(target_db)}": wording.isolation(k.isolation_hz),
         "head resonance needed (10×)": wording.head_rule(k.head_resonance_hz),
         "total mass": f"{wording.number(k.total_mass_kg, 4)} kg",
     }
@@ -94,7 +94,7 @@ def off_plot_notes(keys, target_db: float, freq_range) -> dict:
     notes = {
         "first resonance": wording.off_plot(keys.first_resonance_hz, freq_range),
         "main peak": wording.off_plot(keys.main_peak_hz, freq_range),
-        f"isolation at {target_db:g} dB": wording.off_plot(keys.isolation_hz, freq_range),
+        f"isolation at {wording.target_label(target_db)}": wording.off_plot(keys.isolation_hz, freq_range),
     }
     return {k: v for k, v in notes.items() if v}
 

@@ -51,7 +51,7 @@ def test_no_peak_and_target_not_reached_are_words():
     values = key_values(keys, -400.0)
     assert values["main peak"] == "none above 0 dB"
     assert values["main-peak gain"] == "none above 0 dB"
-    assert values["isolation at -400 dB"] == "not reached"
+    assert values["isolation at −400 dB"] == "not reached"
     assert values["head resonance needed (10×)"] == "— (target not reached)"
     assert all(readable(v) for k, v in values.items() if k != "raw")
 
@@ -60,7 +60,7 @@ def test_key_numbers_off_the_plot_say_where_they_are():
     keys = results.key_numbers(vc.Stack.uniform(6, 0.03, 8.1e4, 5.0, 0.0), -120.0)  # isolation ≈ 925 Hz
     assert off_plot_notes(keys, -120.0, (1.0, 1e4)) == {}
     notes = off_plot_notes(keys, -120.0, (1.0, 500.0))
-    assert notes == {"isolation at -120 dB": "above the plot's 500 Hz"}
+    assert notes == {"isolation at −120 dB": "above the plot's 500 Hz"}
     assert off_plot_notes(keys, -120.0, (100.0, 1e4))["first resonance"] == "below the plot's 100 Hz"
     assert wording.extended_range((1.0, 500.0), keys.isolation_hz) == (1.0, 10_000.0)
     assert wording.extended_range((100.0, 1e4), keys.first_resonance_hz) == (10.0, 1e4)
@@ -251,3 +251,33 @@ def test_every_unit_shows_a_number_under_1000_that_reads_back(fn, units, lo, hi)
                                          (-120.0, "−120.0 dB"), (math.nan, "—"), (math.inf, "—")])
 def test_a_gain_that_rounds_to_zero_reads_0_db(x, text):
     assert wording.db(x) == text
+
+
+# --- A negative number on the page has a real minus sign (U+2212), as the rest of the page writes it
+
+#: An ASCII hyphen used as a minus: '-120 dB' (a word's hyphen, 'Floor-to-tip', is followed by a letter).
+HYPHEN_MINUS = re.compile(r"(?<![\w.])-\d")
+
+
+def shown_text(html_text: str) -> str:
+    """What a person reads of an HTML pane: the text between the tags (data-* values are for
+    machines and stay ASCII)."""
+    return re.sub(r"<[^>]+>", " ", html_text)
+
+
+def test_negative_numbers_on_the_page_have_a_real_minus_sign():
+    page = Page()
+    try:
+        assert page.state.view.submit(target_db=-120.0)
+        keys = page.views["keys"]
+        assert "isolation at −120 dB" in keys.drawn  # the key strip's label, as the compare table writes it
+        assert page.views["bode"].target_label.text == "target −120 dB"
+        page.open_tab("damping")
+        page.open_tab("instrument")
+        texts = {"keys": keys.numbers.object, "damping": page.views["damping"].table.object,
+                 "instrument loop": page.views["instrument"].loop_text.object}
+        assert re.search(r"−\d+ dB/decade \(−20n\)", shown_text(texts["damping"])), texts["damping"]  # negative slopes shown
+        for name, text in texts.items():
+            assert not HYPHEN_MINUS.search(shown_text(text)), (name, shown_text(text))
+    finally:
+        page.close()

@@ -113,7 +113,7 @@ def test_frequency_range_entries_and_slider_set_the_bode_grid(dashboard):
 
 def _isolation(dash, target):
     keys = bh.key_numbers(dash.page)
-    label = f"isolation at {target:g} dB"
+    label = f"isolation at {target:g} dB".replace("-", "−")  # the page writes a real minus sign
     assert label in keys, f"no key number {label!r}: {sorted(keys)}"
     return bh.parse_hz(keys[label])
 
