@@ -24,6 +24,8 @@ from stm_vis_app.views.legends import legend_below
 from stm_vis_app.views.registry import View, register_view
 
 MAX_DAMPINGS = 6
+#: The fits' a column: its unit Hz·(N/m)^−b, shown with b as a superscript (head_html).
+A_HEADER = "a [Hz·(N/m)^−b]"
 COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
 ROMAN = ["I", "II", "III", "IV", "V", "VI"]
 #: The plot frame's height [px]; the legend goes under it, one row per C (~18 px each at 9 pt):
@@ -37,7 +39,7 @@ LEGEND_ROW_PX = 18
 TABLE_CSS = """
 .pt { font-family: system-ui, sans-serif; font-size: 12px; width: 100%; border-collapse: collapse; }
 .pt th, .pt td { text-align: left; padding: 3px 6px; border-bottom: 1px solid #eaeef2; vertical-align: top; }
-.pt th { color: #57606a; font-weight: 600; } .pt .num { text-align: right; font-variant-numeric: tabular-nums; }
+.pt th { color: #57606a; font-weight: 600; } .pt th .unit { white-space: nowrap; } .pt .num { text-align: right; font-variant-numeric: tabular-nums; }
 @media (max-width: 760px) {  /* a phone: the table fits the screen, headers wrap, numbers do not */
   .pt { font-size: 10.5px; } .pt th, .pt td { padding: 2px 2px; } .pt .num { white-space: nowrap; }
   /* Eq. 8's table: one block per claim, each cell a line named by its column (as columns, the
@@ -75,10 +77,21 @@ def trend_of(inp: TrendInputs):
     return results.trend(inp.stack, inp.k, inp.dampings)
 
 
+def head_html(name: str) -> str:
+    """A column's header with its unit on one line: 'a [Hz·(N/m)<sup>−b</sup>]' may break before
+    the unit, never inside it (a phone's narrow column broke it after '^-'); the exponent is a
+    superscript with a real minus sign."""
+    word, bracket, unit = name.partition(" [")
+    if not bracket:
+        return html.escape(name)
+    unit = html.escape(f"[{unit}").replace("^−b", "<sup>−b</sup>")
+    return f"{html.escape(word)} <span class='unit'>{unit}</span>"
+
+
 def html_table(rows: list[dict], css_class: str, num=()) -> str:
     if not rows:
         return ""
-    head = "".join(f"<th>{html.escape(k)}</th>" for k in rows[0])
+    head = "".join(f"<th>{head_html(k)}</th>" for k in rows[0])
     # data-label: the column's name, which a phone shows before each cell (TABLE_CSS)
     body = "".join("<tr>" + "".join(f"<td class='{'num' if k in num else ''}' data-label='{html.escape(k, quote=True)}'>"
                                     f"{html.escape(str(v))}</td>" for k, v in r.items()) + "</tr>" for r in rows)
@@ -104,16 +117,16 @@ def current_rows(trend) -> list[dict]:
     rows = []
     for i, (c, fit) in enumerate(zip(trend.dampings, trend.fits)):
         if fit is None:
-            rows.append({"line": ROMAN[i], "C [N·s/m]": f"{wording.number(c, 6)}", "a [Hz·(N/m)^-b]": "no peak", "b": "", "R²": "",
+            rows.append({"line": ROMAN[i], "C [N·s/m]": f"{wording.number(c, 6)}", A_HEADER: "no peak", "b": "", "R²": "",
                          "M_eq [kg]": "", "peaks": int(np.isfinite(trend.peak_frequencies_hz[i]).sum())})
             continue
-        rows.append({"line": ROMAN[i], "C [N·s/m]": f"{wording.number(c, 6)}", "a [Hz·(N/m)^-b]": f"{fit.a:.4g}", "b": f"{fit.b:.4f}",
+        rows.append({"line": ROMAN[i], "C [N·s/m]": f"{wording.number(c, 6)}", A_HEADER: f"{fit.a:.4g}", "b": f"{fit.b:.4f}",
                      "R²": f"{fit.r_squared:.4f}", "M_eq [kg]": f"{fit.equivalent_mass_kg:.3g}",
                      "peaks": int(fit.n_points)})
     return rows
 
 
-NUMERIC = ("a [Hz·(N/m)^-b]", "b", "R²", "M_eq [kg]", "peaks")
+NUMERIC = (A_HEADER, "b", "R²", "M_eq [kg]", "peaks")
 
 
 @register_view
