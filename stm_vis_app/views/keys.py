@@ -40,6 +40,13 @@ CSS = """
 .kp tr.why td { color: #57606a; font-size: 11px; padding-bottom: 4px; }
 .kp .yes { color: #1a7f37; font-weight: 600; } .kp .no { color: #cf222e; font-weight: 600; }
 .kp .qual { color: #57606a; font-style: italic; }
+@media (min-width: 1201px) {
+  /* a desktop: a value in words ('unbounded (undamped)', 'not reached') is set smaller and takes
+     the room its row has left, wrapping inside it if need be, instead of pushing "total mass"
+     onto a second row (at 1400 px, C = 0: 253 px of card at 17 px, 226 px left in the row) */
+  .kn-card:has(.kn-words) { flex: 1 1 0; max-width: max-content; }
+  .kn-value.kn-words { font-size: 14px; white-space: normal; }
+}
 @media (max-width: 1200px) {  /* a laptop: the six numbers in one row */
   .kn { gap: 6px; flex-wrap: nowrap; }
   .kn-card { min-width: 0; flex: 1 1 0; padding: 3px 7px; }

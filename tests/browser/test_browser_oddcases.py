@@ -73,3 +73,31 @@ def test_undamped_key_numbers_are_not_cut(browser, dashboard_server, viewport, m
         for text, scroll, client, right, width in values:
             assert scroll <= client + 1, f"{text!r} is cut: {scroll} px of text in {client} px"
             assert right <= width + 1, f"{text!r} runs off the screen ({right:.0f} > {width} px)"
+
+
+#: [label, top, left, right, width] of every key-strip card.
+KEY_CARDS_JS = """() => {
+  const out = [];
+  const walk = (n) => { for (const c of [...(n.shadowRoot ? n.shadowRoot.children : []), ...n.children]) {
+      if (c.classList && c.classList.contains('kn-card')) { const r = c.getBoundingClientRect();
+        out.push([c.querySelector('.kn-label').innerText, r.top, r.left, r.right, r.width]); }
+      walk(c); } };
+  walk(document.body);
+  return out;
+}"""
+
+
+def test_undamped_key_strip_stays_one_row_at_1400(browser, dashboard_server):
+    """C = 0 at 1400×900: the words of the unbounded peak pushed "total mass" onto a second row."""
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?C=0", {"width": 1400, "height": 900}) as (page, _console):
+        wait_until(lambda: [v for v in page.evaluate(KEY_VALUES_JS) if v[0].startswith("unbounded")], 30,
+                   "the undamped key numbers")
+        cards, values = page.evaluate(KEY_CARDS_JS), page.evaluate(KEY_VALUES_JS)
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / "undamped-keys-1400.png"))
+    assert len(cards) == 6, cards
+    tops = {round(top) for _, top, *_ in cards}
+    assert len(tops) == 1, f"the key strip takes {len(tops)} rows: {cards}"
+    for text, scroll, client, right, width in values:
+        assert scroll <= client + 1, f"{text!r} is cut: {scroll} px of text in {client} px"
+        assert right <= width + 1, f"{text!r} runs off the screen ({right:.0f} > {width} px)"
