@@ -525,7 +525,7 @@ class BodeMarkersView(View):
             span.update(location=iso if shown else lo, visible=shown)
         # Left of the line, unless the line is in the plot's first quarter (the label would be cut).
         left_room = shown and math.log10(iso / lo) > 0.25 * math.log10(hi / lo)
-        bode.iso_label.update(x=iso if shown else lo, y=t, text=f"isolation {iso:.4g} Hz" if shown else "", visible=shown,
+        bode.iso_label.update(x=iso if shown else lo, y=t, text=f"isolation {wording.number(iso, 4)} Hz" if shown else "", visible=shown,
                               text_align="right" if left_room else "left", x_offset=-5 if left_room else 5,
                               y_offset=-15 if room_below else 4)
         nat = keys.natural_frequencies_hz
