@@ -198,18 +198,7 @@ from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from stm_vis_app.views.budget import fmt_len  # noqa: E402
-
-_SUPER = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
-
-
-def read_back(text: str, units) -> tuple[float, float]:
-    """(the printed number, its unit's scale) of a text such as '−1.2 mm' or '9.25 kHz'."""
-    value, name = text.rsplit(" ", 1)
-    value = value.replace("−", "-")
-    if "×10" in value:
-        mantissa, exponent = value.split("×10")
-        value = f"{mantissa}e{exponent.translate(_SUPER)}"
-    return float(value), dict(units)[name]
+from tests.vis_core.test_wording import read_back  # noqa: E402  (one reader of printed numbers)
 
 
 @pytest.mark.parametrize(("fn", "x", "text"), [
