@@ -17,7 +17,10 @@ from stm_vis_app.floor_inputs import CRITERIA, HEAD_F0_BOUNDS, HEAD_Q_BOUNDS, TA
 from stm_vis_app.parts import Field, Part
 
 #: Rubber choices of the design search (measured = from the Rubber tab).
-RUBBER_CHOICES = ("viton (paper: K 8.12e4, C 3.5)", "viton hysteretic (η 0.3)", "current design", "measured", "custom")
+RUBBER_CHOICES = ("viton (paper: K 81200, C 3.5)", "viton hysteretic (η 0.3)", "current design", "measured", "custom")
+#: Choices renamed since links and design files were first written: old name → today's. (The
+#: paper's viton was "viton (paper: K 8.12e4, C 3.5)" until its K was written without e-notation.)
+FORMER_RUBBER_CHOICES = {"viton (paper: K 8.12e4, C 3.5)": RUBBER_CHOICES[0]}
 #: Materials with a published source that "also search" can add: vis_core.MATERIALS key → label.
 MATERIAL_CHOICES = {"viton_toroidal_oliva1992": RUBBER_CHOICES[0], "viton_ligo_hysteretic": RUBBER_CHOICES[1]}
 #: The rubber choice that is each material (so that choosing it and also searching it counts once).
@@ -75,6 +78,8 @@ class SearchInputs(Part):
             text = value if isinstance(value, (list, tuple)) and len(value) <= len(MATERIAL_CHOICES) else \
                 super().coerce(name, value)
             return ",".join(material_keys(text))
+        if name == "rubber" and isinstance(value, str) and value in FORMER_RUBBER_CHOICES:
+            value = FORMER_RUBBER_CHOICES[value]  # an older link or design file: the same rubber
         return super().coerce(name, value)
 
     def check(self, clean: dict) -> None:

@@ -74,7 +74,7 @@ def rubber_validity(label: str = "rubber") -> ValidityLimit:
         limit.frequency_hz,
         label,
         limit.what,
-        f"{limit.formula}; the paper's viton rings (K = 8.12e4 N/m, {number(ring.element_mass_kg * 1e6)} mg "
+        f"{limit.formula}; the paper's viton rings (K = {number(ring.stiffness)} N/m, {number(ring.element_mass_kg * 1e6)} mg "
         "each, assumed), as many in parallel as make K",
     )
 

@@ -237,3 +237,24 @@ def test_a_valid_token_of_a_bad_chain_is_refused_by_the_chain_check():
     token = persistence.link_chain_token(json.dumps({"items": [{"kind": "no such element"}]}))
     bad = persistence.apply_query(SessionState(), f"{persistence.LINK_CHAIN_KEY}={token}")
     assert len(bad) == 1 and "isolation chain" in bad[0], bad
+
+
+def test_links_and_files_naming_the_paper_viton_by_its_former_label_still_load():
+    """The search's paper-viton choice was "viton (paper: K 8.12e4, C 3.5)" until its K was written
+    without e-notation; links and design files saved before keep working and mean the same rubber."""
+    from urllib.parse import quote
+
+    from stm_vis_app.search_inputs import FORMER_RUBBER_CHOICES, RUBBER_CHOICES
+
+    (former,) = FORMER_RUBBER_CHOICES
+    a = SessionState()
+    a.search.submit(rubber="custom")
+    assert persistence.apply_query(a, "s_rubber=" + quote(former)) == []
+    assert a.search.rubber == RUBBER_CHOICES[0] and "e4" not in a.search.rubber
+    b = SessionState()
+    b.search.submit(rubber="custom")
+    saved = json.loads(persistence.to_json(SessionState()))
+    saved["search"]["rubber"] = former
+    assert persistence.load_json(b, json.dumps(saved))
+    assert b.search.rubber == RUBBER_CHOICES[0]
+    assert b.search.rubber_properties().stiffness == vc.MATERIALS["viton_toroidal_oliva1992"].stiffness

@@ -49,7 +49,7 @@ def test_gap_noise_search_over_two_rubbers(browser, dashboard_server):
         assert console.errors() == [], console.errors()
     finally:
         ctx.close()
-    assert len(pts["x"]) == 2 * 6 * 25 and sorted(set(pts["rubber"])) == ["viton (paper: K 8.12e4, C 3.5)",
+    assert len(pts["x"]) == 2 * 6 * 25 and sorted(set(pts["rubber"])) == ["viton (paper: K 81200, C 3.5)",
                                                                          "viton hysteretic (η 0.3)"]
     assert set(pts["marker"]) == {"circle", "triangle"} and summary["rubbers"] == "2"
     # x is the gap rms [pm] of each design: one design of each rubber against vis_core.noise_budget
