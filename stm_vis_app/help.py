@@ -34,6 +34,11 @@ CONTROLS = {
     "undo": "Go back to the design before the last change (a slider drag counts as one change).",
     "k_range": "The stiffness axis of the surface and the map (Fig. 4) [N/m].",
     "trend_c": "The damping values of the peak-trend lines (Fig. 5 uses 1, 10 and 100 N·s/m) [N·s/m].",
+    "gap_noise": "A measured noise spectrum of the tunnel current (feedback off) or of the z signal, drawn over "
+                 "the predicted gap spectrum with the rms of both over one band. A current PSD S_I [A²/Hz] is gap "
+                 "motion S_I/(2κ·I0)² [m²/Hz]: give the set-point I0 [nA] and 2κ [1/nm], or the barrier height φ "
+                 "[eV] (4 eV gives 20.5 1/nm; Chen, Introduction to STM, Sec. 1.2). The band [Hz] defaults to the "
+                 "range both spectra cover.",
 }
 
 KEYS = {

@@ -8,8 +8,8 @@
   widget); a bad value is reported and the good ones are kept. Missing keys mean defaults.
   A query over :data:`MAX_QUERY_CHARS` is refused unread.
 * **Design files** (:func:`to_json`, :func:`load_json`): version 2 holds every part's fields, the
-  pins and the uploaded files (floor spectrum, rubber measurements, measured transmissibility)
-  as text (base64 for a file that is not UTF-8), so a file reproduces the page completely;
+  pins and the uploaded files (floor spectrum, rubber measurements, measured transmissibility,
+  measured tip–sample noise) as text (base64 for a file that is not UTF-8), so a file reproduces the page completely;
   version 1 files (the design and view settings only) still load. An embedded file goes
   through the same reader and the same size limit as an upload.
 
@@ -19,8 +19,10 @@ edited paper stack takes about 500, the largest preset about 1 300). A chain tha
 is not written: the preset brings it. A longer edited chain is marked ``ichain=long``, and the page
 opened from it says to load the design JSON instead.
 
-What a link cannot carry: uploaded floor spectra and rubber measurements. A link made while a
-floor file is in use says so when opened (the budget then uses the criterion); the rubber's
+What a link cannot carry: uploaded floor spectra, tip–sample noise spectra and rubber
+measurements. A link made while a floor file is in use says so when opened (the budget then uses
+the criterion); one made with a noise file names it (``gn_file``) and the page opened from it says
+to load the design JSON (its reading settings travel as fields); the rubber's
 measured K, C and η are carried as numbers. A measured transmissibility travels in the link
 (``m_name``, and ``m_file``: the file zlib-compressed, base64url) when that takes at most
 :data:`MAX_LINK_FILE_CHARS` characters; a larger one is named in the link, and the page opened
@@ -39,12 +41,12 @@ import zlib
 from typing import Any
 
 import vis_core as vc
-from vis_core import wording
 from stm_vis_app import coerce, limits
 from stm_vis_app.coerce import InputError
 from stm_vis_app.instrument_inputs import MAX_CHAIN_CHARS, PRESETS, edited_chain_json, preset_chain_json
 from stm_vis_app.parts import Part
 from stm_vis_app.pins import from_compact, to_compact
+from vis_core import wording
 
 FORMAT = "stm-vis design"
 VERSION = 2
@@ -53,7 +55,10 @@ MAX_QUERY_CHARS = 8192
 #: Files embedded in a design JSON: part key -> ((bytes field, name field, loader method), ...)
 FILES = {"floor": (("file_bytes", "file_name", "load_file"),),
          "rubber": (("load_bytes", "load_name", "load_file"), ("ring_bytes", "ring_name", "ring_file")),
-         "measured": (("file_bytes", "file_name", "load_saved"),)}
+         "measured": (("file_bytes", "file_name", "load_saved"),),
+         "gapnoise": (("file_bytes", "file_name", "load_saved"),)}
+#: A link's name of the measured tip–sample noise file in use (a link does not carry the file).
+LINK_GAP_NOISE_KEY = "gn_file"
 #: Longest measured-transmissibility file a link carries, compressed and encoded [characters]:
 #: with every other field the query stays under MAX_QUERY_CHARS, and under the 8 kB request
 #: line that proxies such as nginx accept by default (large_client_header_buffers).
@@ -153,6 +158,8 @@ def query_items(parts: dict[str, dict[str, Any]], part_classes: dict[str, type[P
             token = link_file_token(bytes(values["file_bytes"]))
             if token is not None:
                 items.append((LINK_FILE_KEYS[1], token))
+        if key == "gapnoise" and values.get("file_bytes"):
+            items.append((LINK_GAP_NOISE_KEY, str(values.get("file_name") or "noise file")))
     return items
 
 
@@ -192,7 +199,7 @@ def apply_query(state, search: str) -> list[str]:
         state.design.refuse(msg)
         return [msg]
     fields = _url_fields(state)
-    unknown = sorted(k for k in given if k not in fields and k not in (*LINK_FILE_KEYS, LINK_CHAIN_KEY))
+    unknown = sorted(k for k in given if k not in fields and k not in (*LINK_FILE_KEYS, LINK_CHAIN_KEY, LINK_GAP_NOISE_KEY))
     bad = [f"The link's {coerce.clip_text(', '.join(unknown), 80)!s} {'is' if len(unknown) == 1 else 'are'} not known "
            "to this version and was ignored."] if unknown else []
     per_part: dict[str, dict] = {key: {} for key in state.parts}
@@ -205,6 +212,8 @@ def apply_query(state, search: str) -> list[str]:
         if preset != "custom":
             if not state.apply_preset(preset):
                 bad.append(state.design.error)
+        if "gapnoise" in state.parts:  # before its settings: they re-read a file it keeps
+            bad += _gap_noise_file_of_link(state.parts["gapnoise"], given)
         for key, part in state.parts.items():
             cls = type(part)
             changes = {}
@@ -273,6 +282,23 @@ def _measured_file_of_link(part, given: dict) -> list[str]:
     except InputError as exc:
         return [str(exc)]
     return [] if part.load_saved(data, name) else [part.error]
+
+
+def _gap_noise_file_of_link(part, given: dict) -> list[str]:
+    """A link names the noise file it was made with but cannot carry it: the page keeps a file of
+    that name it already has, else says where the file is; a link without one has none."""
+    name = given.get(LINK_GAP_NOISE_KEY)
+    if name is None:
+        if part.file_bytes is not None:
+            part.clear_file()
+        return []
+    name = coerce.clip_text(name, 80)
+    if part.file_bytes is not None and part.file_name == name:
+        return []
+    if part.file_bytes is not None:
+        part.clear_file()
+    return [f"The link was made with the measured tip–sample noise file {name!r}, which a link cannot carry; the "
+            "budget shows the prediction alone. Load the design JSON to see the measurement."]
 
 
 def _from_url_text(p, text: str):

@@ -1,10 +1,12 @@
 """Floor → stack top → gap: the noise budget of the current design on a chosen floor.
 
 Inputs (left): a floor criterion or an uploaded spectrum CSV, the head's f0 and Q, the gap
-target. Right: the verdict with margin, displacement spectra (amplitude spectral density
-√S [m/√Hz]) of the floor, the top plate and the tip–sample gap, and the cumulative rms gap
-noise [pm] from the lowest frequency up, with the target. Below: the paper's Fig. 6
-question beside the paper's 10× rule.
+target; under them a measured tip–sample noise spectrum (stm_vis_app/views/gap_noise.py).
+Right: the verdict with margin, displacement spectra (amplitude spectral density √S [m/√Hz])
+of the floor, the top plate and the tip–sample gap, with the measured gap noise over them when
+a file is loaded and the rms of both over one band (:func:`vis_core.compare_gap_noise`), and
+the cumulative rms gap noise [pm] from the lowest frequency up, with the target. Below: the
+paper's Fig. 6 question beside the paper's 10× rule.
 
 Figures are built once; ``update`` replaces ColumnDataSource data and a few properties.
 Every user-supplied string (file name, header lines, labels) is shown through
@@ -21,6 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 import panel as pn
+from bokeh.core.properties import value
 from bokeh.models import ColumnDataSource, HoverTool, Label, Range1d, Span
 from bokeh.plotting import figure
 
@@ -28,12 +31,17 @@ import vis_core as vc
 from stm_vis_app import a11y, results, wording
 from stm_vis_app.bindings import Binding, close_all, entry_binding, field_binding, number_entry, watch_upload
 from stm_vis_app.floor_inputs import QUANTITIES, FloorInputs, floor_of
+from stm_vis_app.gap_noise_inputs import GapNoiseInputs
 from stm_vis_app.safety import safe
 from stm_vis_app.views.legends import PlotKey
 from stm_vis_app.views.messages import MessagePane
 from stm_vis_app.views.registry import Tab, View, register_tab, register_view
 
 FLOOR_COLOR, TOP_COLOR, GAP_COLOR, TARGET_COLOR = "#8c6d31", "#1f3b73", "#c2185b", "#c62828"
+MEASURED_COLOR = "#00796b"  # the measured gap noise: a teal none of the predicted curves uses
+#: The legend names the measured curve with at most this many characters of the file's label
+#: (a longer one would push its column past a phone's canvas; the line under the plot has it all).
+LEGEND_LABEL_CHARS = 28
 #: The README worked example: 6 viton stages, 0.1 kg plates, 0.5 kg head on the top plate.
 WORKED_EXAMPLE_MASSES = [0.1] * 5 + [0.6]
 WORKED_EXAMPLE = dict(n=6, mode="per stage", mass=0.1, stiffness=8.12e4, damping=3.5, loss_factor=0.0,
@@ -215,6 +223,8 @@ class BudgetInputs:
     head_q: float
     target_pm: float
     target_db: float = -120.0  # the design tab's target: the key strip's 10× rule uses it
+    gap_noise: vc.MeasuredGapNoise | None = None  # a measured tip–sample noise spectrum
+    gap_band: tuple = (None, None)  # its rms band [Hz]; None = the overlap's end
 
 
 @dataclass(frozen=True)
@@ -225,18 +235,76 @@ class BudgetResult:
     need: object
     fig6: object
     sinusoid: tuple
+    gap_noise: vc.GapNoiseComparison | None = None  # the measurement beside the prediction
+    gap_noise_note: str = ""  # why the band asked for was not used, or why nothing compares
 
 
 def budget_inputs(s) -> BudgetInputs:
-    f = s.floor
-    return BudgetInputs(s.design.stack, floor_of(f.values()), f.head_f0_hz, f.head_q, f.target_pm, s.view.target_db)
+    f, g = s.floor, s.gapnoise
+    return BudgetInputs(s.design.stack, floor_of(f.values()), f.head_f0_hz, f.head_q, f.target_pm, s.view.target_db,
+                        g.measurement, (g.band_low_hz, g.band_high_hz))
 
 
 def compute_budget(inp: BudgetInputs) -> BudgetResult:
     target_m = inp.target_pm * 1e-12
     b, note = budget_for(inp.stack, inp.floor, inp.head_f0_hz, inp.head_q, target_m)
     need = head_needed_for(inp.stack, inp.floor, inp.head_q, target_m)
-    return BudgetResult(inp, b, note, need, fig6_for(inp.head_q, target_m), sinusoid_for(inp.stack, inp.head_q, target_m))
+    cmp, cmp_note = gap_noise_comparison(b, inp.gap_noise, inp.gap_band)
+    return BudgetResult(inp, b, note, need, fig6_for(inp.head_q, target_m), sinusoid_for(inp.stack, inp.head_q, target_m),
+                        cmp, cmp_note)
+
+
+def _band_text(lo: float, hi: float) -> str:
+    return f"{wording.number(lo, 6)}–{wording.number(hi, 6)} Hz"
+
+
+def gap_noise_comparison(b, measured, band=(None, None)) -> tuple:
+    """(GapNoiseComparison or None, note) of a measured gap spectrum and the budget ``b``.
+
+    ``band`` = (low, high) [Hz], either None for the end of the range both cover. A band outside
+    that range (it moves with the floor and the design, so it cannot be refused when typed) is
+    replaced by the whole common range, and the note says so."""
+    if measured is None:
+        return None, ""
+    f, fb = measured.freq_hz, b.freq_hz
+    lo, hi = max(float(f[0]), float(fb[0])), min(float(f[-1]), float(fb[-1]))
+    if not hi > lo:
+        return None, (f"The measured spectrum ({_band_text(f[0], f[-1])}) and the budget ({_band_text(fb[0], fb[-1])}) "
+                      "share no frequencies: nothing to compare.")
+    want = (lo if band[0] is None else float(band[0]), hi if band[1] is None else float(band[1]))
+    note = ""
+    if not lo <= want[0] < want[1] <= hi:
+        note = (f"The rms band {_band_text(*want)} is not inside the range both spectra cover, {_band_text(lo, hi)}: "
+                "the rms values are over that whole range.")
+        want = (lo, hi)
+    return vc.compare_gap_noise(measured, b, band_hz=want), note
+
+
+def gap_noise_words(cmp: vc.GapNoiseComparison) -> str:
+    """The rms of both over the band, in words: 'measured 16.3 pm, predicted 26.4 pm over
+    1–2000 Hz: the measurement is 4.2 dB below the floor's share'."""
+    band = _band_text(*cmp.band_hz)
+    head = f"measured {fmt_len(cmp.measured_rms)}, predicted {fmt_len(cmp.predicted_rms)} over {band}"
+    if not (cmp.predicted_rms > 0 and math.isfinite(cmp.ratio_db)):
+        return f"{head}: the budget predicts no gap motion there"
+    if abs(cmp.ratio_db) < 0.05:
+        return f"{head}: the measurement equals the floor's share"
+    side = "above" if cmp.ratio_db > 0 else "below"
+    return f"{head}: the measurement is {wording.db(abs(cmp.ratio_db)).lstrip('+')} {side} the floor's share"
+
+
+def measured_data(cmp) -> dict:
+    """Columns of the measured curve: f [Hz] and the gap ASD √S [m/√Hz] (zeros not drawn)."""
+    if cmp is None:
+        return dict(f=[], asd=[])
+    asd = np.sqrt(cmp.measured_psd)
+    return dict(f=np.asarray(cmp.freq_hz), asd=np.where(asd > 0, asd, np.nan))
+
+
+def legend_name(label: str) -> str:
+    """The measured curve's legend entry: 'measured gap: ' and the file's label, cut short."""
+    text = label if len(label) <= LEGEND_LABEL_CHARS else label[:LEGEND_LABEL_CHARS - 1].rstrip() + "…"
+    return f"measured gap: {text}"
 
 
 def _criterion_options() -> dict:
@@ -361,7 +429,8 @@ class BudgetView(View):
     tab = "budget"
     stage = 1
     order = 10
-    reads = ("design.stack", "floor", "view.target_db")
+    reads = ("design.stack", "floor", "view.target_db", "gapnoise.measurement", "gapnoise.band_low_hz",
+             "gapnoise.band_high_hz")
     inputs = staticmethod(budget_inputs)
     compute = staticmethod(compute_budget)
 
@@ -370,6 +439,9 @@ class BudgetView(View):
         self.verdict = pn.pane.HTML("", css_classes=["budget-verdict"], stylesheets=[CSS], sizing_mode="stretch_width",
                                     margin=(4, 8))
         self.fig6 = pn.pane.HTML("", css_classes=["budget-fig6"], stylesheets=[CSS], sizing_mode="stretch_width", margin=(4, 8))
+        # under the spectra plot: the rms of the measured and the predicted gap noise (none without a file)
+        self.gap_noise = pn.pane.HTML("", css_classes=["budget-gap-noise"], stylesheets=[CSS], sizing_mode="stretch_width",
+                                      margin=(0, 8, 4, 8), visible=False)
         self._build_figures()
         self.drawn = None  # the last NoiseBudget drawn
 
@@ -387,6 +459,13 @@ class BudgetView(View):
                  ("gap", GAP_COLOR, "gap (|H|·|T|·floor)", 2.6)]
         renderers = [self.spectra.line("f", col, source=self.spectra_src, line_color=color, line_width=width, legend_label=lab)
                      for col, color, lab, width in lines]
+        # the measured gap noise: drawn after the predicted curves, hidden (and out of the legend) without a file
+        self.measured_src = ColumnDataSource(dict(f=[], asd=[]), name="budget-measured-src")
+        self.measured_line = self.spectra.line("f", "asd", source=self.measured_src, line_color=MEASURED_COLOR, line_width=1.6,
+                                               legend_label="measured gap", visible=False, name="budget-measured-line")
+        self.measured_item = self.spectra.legend[0].items[-1]
+        self.measured_item.visible = False
+        self._measured_name = "measured gap"
         self.spectra_key = PlotKey(self.spectra, "budget-spectra-key")
         self.spectra.add_tools(HoverTool(renderers=renderers, mode="vline", tooltips=[
             ("f", "@f{0,0.[00]} Hz"), ("floor", "@floor{0.00e0} m/√Hz"), ("top", "@top{0.00e0} m/√Hz"),
@@ -421,7 +500,7 @@ class BudgetView(View):
             fig.toolbar.logo = None
             fig.xgrid.minor_grid_line_color = "#f0f0f0"
         self.plots = pn.Column(
-            pn.Column(pn.pane.Bokeh(self.spectra, sizing_mode="stretch_width"), self.spectra_key.pane(),
+            pn.Column(pn.pane.Bokeh(self.spectra, sizing_mode="stretch_width"), self.spectra_key.pane(), self.gap_noise,
                       css_classes=["plot-budget-spectra"], sizing_mode="stretch_width"),
             pn.Column(pn.pane.Bokeh(self.cumulative, sizing_mode="stretch_width"), css_classes=["plot-budget-cumulative"],
                       sizing_mode="stretch_width"),
@@ -437,7 +516,9 @@ class BudgetView(View):
         f = b.freq_hz
         if (self.x_range.start, self.x_range.end) != (float(f[0]), float(f[-1])):
             self.x_range.update(start=float(f[0]), end=float(f[-1]))
-        lo, hi = _log_range(d["floor"], d["top"], d["gap"], decades=18)
+        self._draw_measured(r)
+        lo, hi = _log_range(d["floor"], d["top"], d["gap"], np.asarray(self.measured_src.data["asd"], dtype=float),
+                            decades=18)
         self.spectra.y_range.update(start=lo, end=hi)
         target_pm = inp.target_pm
         clo, chi = _log_range(cum["pm"], np.array([target_pm]), decades=6)
@@ -452,6 +533,33 @@ class BudgetView(View):
             lab.update(x=float(fd) if shown else 1.0, y=float(bottom), text=dominant_text(fd), visible=shown)
         self._render_verdict(r)
         self._render_fig6(r)
+
+    def _draw_measured(self, r: BudgetResult) -> None:
+        """The measured gap ASD over the predicted one, and the line of both rms values under the plot."""
+        cmp, note = r.gap_noise, r.gap_noise_note
+        m = r.inputs.gap_noise
+        self.measured_src.data = measured_data(cmp)
+        shown = cmp is not None
+        name = legend_name(m.label) if m is not None else "measured gap"
+        if self._measured_name != name:
+            self._measured_name = name
+            self.measured_item.label = value(name)
+        if self.measured_line.visible != shown:
+            self.measured_line.visible = shown
+            self.measured_item.visible = shown
+        self.spectra_key.refresh()
+        if m is None:
+            text = ""
+        else:
+            words = f"{gap_noise_words(cmp)}." if shown else ""
+            data = (f" data-measured-pm='{cmp.measured_rms * 1e12:.6g}' data-predicted-pm='{cmp.predicted_rms * 1e12:.6g}' "
+                    f"data-band='{cmp.band_hz[0]:.6g},{cmp.band_hz[1]:.6g}'") if shown else ""
+            warn = f" <span class='note'>⚠ {esc(note)}</span>" if note else ""
+            text = f"<div class='ftt'{data}><b>Measured tip–sample noise</b> ({esc(m.label)}): {esc(words)}{warn}</div>"
+        if self.gap_noise.object != text:
+            self.gap_noise.object = text
+        if self.gap_noise.visible != bool(text):
+            self.gap_noise.visible = bool(text)
 
     def _render_verdict(self, r: BudgetResult) -> None:
         b, note, inp = r.budget, r.note, r.inputs
@@ -519,8 +627,9 @@ class BudgetView(View):
 
 
 def budget_layout(views: dict, session):
-    return pn.Row(views["budget-inputs"].panel(), views["budget"].panel(), sizing_mode="stretch_width",
-                  css_classes=["tab-budget"])
+    inputs = views["budget-inputs"].panel()
+    inputs.extend(views["gapnoise-inputs"].panel())  # under the floor, head and target
+    return pn.Row(inputs, views["budget"].panel(), sizing_mode="stretch_width", css_classes=["tab-budget"])
 
 
-register_tab(Tab("budget", "Floor to tip: noise budget", order=10, parts=(FloorInputs,), layout=budget_layout))
+register_tab(Tab("budget", "Floor to tip: noise budget", order=10, parts=(FloorInputs, GapNoiseInputs), layout=budget_layout))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import html
 import re
+from pathlib import Path
 
 import panel as pn
 import pytest
@@ -17,6 +18,7 @@ from bokeh.models import Axis, Label, LegendItem, Title
 
 from stm_vis_app.page import Page
 
+NOISE_FILE = Path(__file__).resolve().parents[2] / "examples" / "measured_gap_noise.csv"
 TABS = ("design", "budget", "search", "rubber", "damping", "instrument", "measured")
 #: A hyphen right before a digit, not inside a word, a number, a path, a key or '10^-12' (a
 #: quotation of the paper's text); or Python's exponent form.
@@ -59,6 +61,25 @@ def test_no_hyphen_minus_or_e_notation_on_any_tab(query):
             assert page.views["search"].run()
         texts = shown_text(page)
         assert len(texts) > 100  # every tab was built: the check saw the page, not an empty shell
+        bad = sorted({t[max(0, m.start() - 40):m.end() + 12] for t in texts for m in BAD.finditer(t)})
+        assert bad == [], bad
+    finally:
+        page.close()
+
+
+@pytest.mark.parametrize("query", ["gn_i0=1", "gn_i0=1&gn_lo=2&gn_hi=1000", "gn_i0=1&gn_lo=0.1&gn_hi=50000",
+                                   "gn_i0=0.000001&gn_2k=1", "gn_i0=1000000&gn_phi=100"])
+def test_no_hyphen_minus_or_e_notation_with_a_noise_file(query):
+    """The budget tab with the example tip–sample noise file: its rms line, a band that is not
+    used (the note), and conversions that put the gap noise at metres or far below a femtometre."""
+    page = Page(query=f"tab=budget&{query}")
+    try:
+        page.after_first_paint()
+        page.open_tab("budget")
+        g = page.state.gapnoise
+        assert g.load_file(NOISE_FILE.read_bytes(), NOISE_FILE.name), g.error
+        texts = shown_text(page)
+        assert any("Measured tip–sample noise" in t for t in texts)
         bad = sorted({t[max(0, m.start() - 40):m.end() + 12] for t in texts for m in BAD.finditer(t)})
         assert bad == [], bad
     finally:

@@ -201,8 +201,9 @@ def test_screenshot_worked_example_matches_reference(ftt):
         page.evaluate("() => document.querySelectorAll('*').forEach((el) => { if (el.scrollTop) el.scrollTop = 0; })")
         bh.settle_for_screenshot(page)
         # The main area only: the sidebar belongs to the design tab's tests (and changes with it).
-        # The file input would show the last file an earlier test chose: cleared (no upload is sent).
+        # The file inputs would show the last file an earlier test chose: cleared (no upload is sent).
         page.locator(".upload-floor-csv input[type=file]").first.set_input_files([])
+        page.locator(".upload-gap-noise-csv input[type=file]").first.set_input_files([])
         actual = page.locator(".main-area").first.screenshot(animations="disabled", caret="hide", scale="css")
     finally:
         page.set_viewport_size(bh.VIEWPORT)
