@@ -27,6 +27,12 @@ MATERIAL_CHOICES = {"viton_toroidal_oliva1992": RUBBER_CHOICES[0], "viton_ligo_h
 _MATERIAL_OF_CHOICE = {label: key for key, label in MATERIAL_CHOICES.items()}
 REQUIREMENTS = ("attenuation", "gap noise")
 MAX_SEARCH_POINTS = 400  # plate masses tried (the search is masses × stages × ~4000 frequencies)
+#: Monte Carlo draws a design of the page's robust search, by default and at most: 500 draws give
+#: P(pass) to ±1 % (its standard error at P = 0.95) and the default 480-design search in about a
+#: second here; the most gives ±0.5 %. Designs × draws above vis_core's limit
+#: (vis_core.constants.MAX_GRID_POINTS) are refused before the search starts (SearchView._job).
+ROBUST_PAGE_DRAWS = 500
+MAX_ROBUST_PAGE_DRAWS = 2000
 
 
 class SearchInputs(Part):
@@ -52,6 +58,12 @@ class SearchInputs(Part):
         "head_f0_hz": Field("head resonance f0", "Hz", url="s_f0"),
         "head_q": Field("head Q", url="s_Q"),
         "target_pm": Field("gap-noise target", "pm", url="s_gap"),
+        "robust": Field("rank by the probability of passing", url="s_rob"),
+        "k_spread_pct": Field("K spread of the rubber pieces", "%", url="s_kp"),
+        "c_spread_pct": Field("C/η spread of the rubber pieces", "%", url="s_cp"),
+        "spread_distribution": Field("spread distribution", url="s_dist"),
+        "draws": Field("Monte Carlo draws a design", url="s_draws"),
+        "min_probability_pct": Field("probability of passing required", "%", url="s_pp"),
     }
 
     rubber = param.Selector(default=RUBBER_CHOICES[0], objects=list(RUBBER_CHOICES))
@@ -72,6 +84,15 @@ class SearchInputs(Part):
     head_f0_hz = param.Number(8000.0, bounds=HEAD_F0_BOUNDS)
     head_q = param.Number(10.0, bounds=HEAD_Q_BOUNDS)
     target_pm = param.Number(1.0, bounds=TARGET_PM_BOUNDS)
+    robust = param.Boolean(False, doc="Simulate each design over the spread of real rubber pieces "
+                                      "(vis_core.robust_design_search): 'passes' means P(pass) ≥ min_probability_pct.")
+    k_spread_pct = param.Number(vc.constants.ROBUSTNESS_STIFFNESS_SPREAD_PCT, bounds=(0.0, 33.0),
+                                doc="Spread of K [%] (σ of a normal, or half-width of a uniform).")
+    c_spread_pct = param.Number(vc.constants.ROBUSTNESS_DAMPING_SPREAD_PCT, bounds=(0.0, 33.0), doc="Spread of C/η [%].")
+    spread_distribution = param.Selector(default="normal", objects=["normal", "uniform"])
+    draws = param.Integer(ROBUST_PAGE_DRAWS, bounds=(10, MAX_ROBUST_PAGE_DRAWS), doc="Draws a design (the same for every design).")
+    min_probability_pct = param.Number(100 * vc.constants.ROBUST_SEARCH_MIN_PROBABILITY, bounds=(1.0, 100.0),
+                                       doc="P(pass) a design needs to count as passing [%].")
 
     def coerce(self, name: str, value):
         if name == "materials":  # a list (the check boxes) or "key,key" (links, files), bounded
@@ -119,6 +140,13 @@ class SearchInputs(Part):
             plate_mass_range_kg=(self.plate_min_kg, self.plate_max_kg), n_plate_masses=self.n_plate_masses,
             head_mass_kg=self.head_mass_kg,
         )
+
+    def robustness(self):
+        """(ParameterSpread, draws, min probability in 0–1) of a robust search, or None for the nominal one."""
+        if not self.robust:
+            return None
+        spread = vc.ParameterSpread(self.k_spread_pct, self.c_spread_pct, self.spread_distribution)
+        return spread, int(self.draws), self.min_probability_pct / 100.0
 
     def requirement_object(self):
         if self.requirement == "attenuation":

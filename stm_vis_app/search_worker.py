@@ -1,4 +1,4 @@
-"""Run vis_core.design_search in a child process and stream progress and the result back.
+"""Run vis_core.design_search (or robust_design_search) in a child process and stream progress and the result back.
 
 Why a process: design_search's Python loop over stages runs many small numpy operations
 that hold the GIL most of the time, so a thread alone slowed every other session's updates
@@ -6,7 +6,7 @@ that hold the GIL most of the time, so a thread alone slowed every other session
 cores). A child process holds its own GIL. The child imports only vis_core (no UI), and the
 "forkserver" start method with vis_core preloaded makes each child cheap after the first.
 
-Messages on the pipe: ("progress", done, total), then ("result", DesignSearchResult) or
+Messages on the pipe: ("progress", done, total), then ("result", DesignSearchResult or RobustDesignSearchResult) or
 ("error", "TypeName: message").
 """
 
@@ -36,7 +36,21 @@ def context():
     return _CTX
 
 
-def run(conn, rubber, requirement, limits) -> None:
+def search(rubber, requirement, limits, progress=None, robustness=None):
+    """vis_core.design_search, or with ``robustness`` = (spread, draws, min probability)
+    vis_core.robust_design_search (its progress: the start and the end only)."""
+    if robustness is None:
+        return vc.design_search(rubber, requirement, limits, progress=progress)
+    spread, draws, min_probability = robustness
+    if progress is not None:
+        progress(0, 1)
+    result = vc.robust_design_search(rubber, spread, requirement, limits, draws=draws, min_probability=min_probability)
+    if progress is not None:
+        progress(1, 1)
+    return result
+
+
+def run(conn, rubber, requirement, limits, robustness=None) -> None:
     """Child process: search, sending at most ~10 progress messages a second."""
     try:
         os.nice(SEARCH_NICENESS)
@@ -51,7 +65,7 @@ def run(conn, rubber, requirement, limits) -> None:
             conn.send(("progress", int(done), int(total)))
 
     try:
-        result = vc.design_search(rubber, requirement, limits, progress=progress)
+        result = search(rubber, requirement, limits, progress, robustness)
         conn.send(("result", result))
     except Exception as exc:  # noqa: BLE001 - reported to the parent
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
@@ -63,8 +77,9 @@ class SearchCancelled(RuntimeError):
     """The search was cancelled (its session ended)."""
 
 
-def search_in_process(rubber, requirement, limits, progress=None, timeout_s: float = 600.0, cancelled=lambda: False):
-    """design_search in a child process; ``progress(done, total)`` is called in *this* thread.
+def search_in_process(rubber, requirement, limits, robustness=None, progress=None, timeout_s: float = 600.0,
+                      cancelled=lambda: False):
+    """:func:`search` in a child process; ``progress(done, total)`` is called in *this* thread.
 
     Blocks the calling (worker) thread, not the GIL: the pipe's recv releases it. When
     ``cancelled()`` becomes true (checked every 0.2 s) the child is terminated and
@@ -72,7 +87,7 @@ def search_in_process(rubber, requirement, limits, progress=None, timeout_s: flo
     """
     ctx = context()
     parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=run, args=(child, rubber, requirement, limits), daemon=True)
+    proc = ctx.Process(target=run, args=(child, rubber, requirement, limits, robustness), daemon=True)
     proc.start()
     child.close()
     deadline = time.monotonic() + timeout_s

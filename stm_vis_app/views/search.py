@@ -23,6 +23,7 @@ synchronously.
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import logging
 import math
@@ -111,8 +112,35 @@ def x_of(result: vc.DesignSearchResult, requirement) -> tuple[np.ndarray, str]:
             f"isolation frequency [Hz]: |T| stays below {wording.target_label(result.isolation_db)} above it")
 
 
-def points_for(result: vc.DesignSearchResult, requirement=None) -> dict:
-    """Columns of the trade-off plot, one row per design tried."""
+#: The plot's statuses (the points' ``status`` column) and their colours.
+STATUS_COLORS = (("passes", PASS_COLOR), ("fails", FAIL_COLOR), ("too heavy", INFEASIBLE_COLOR))
+HOVER_TOOLTIPS = [("design", "n = @n, plate @plate{0.000} kg"), ("rubber", "@rubber"), ("total mass", "@mass{0.000} kg"),
+                  ("isolation", "@iso{0,0.0} Hz"), ("gap rms", "@gap{0.00} pm"), ("margin", "@margin{+0.0} dB"), ("", "@status")]
+
+
+def percent(p: float, unit: bool = True) -> str:
+    """A probability as the page writes it: '97.2 %', '95 %', '100 %', '0 %'; two decimals within
+    0.1 % of either end (0.05 %, 99.95 %: a fraction of up to 2 000 draws is exact so)."""
+    pct = 100.0 * float(p)
+    if pct in (0.0, 100.0):
+        text = f"{pct:.0f}"
+    else:  # within 0.1 % of either end one decimal would round a draw's worth away
+        text = f"{pct:.2f}" if pct < 0.1 or pct > 99.9 else f"{pct:.1f}"
+        text = text.rstrip("0").rstrip(".")  # 95 %, not 95.0 %
+    return f"{text} %" if unit else text
+
+
+def status_labels(robust=None) -> tuple[str, str, str]:
+    """The legend's names of the statuses: what "passes" means for this search."""
+    if robust is None:
+        return ("passes", "fails", "too heavy")
+    need = percent(robust.min_probability)
+    return (f"P(pass) ≥ {need}", f"P(pass) < {need}", "too heavy")
+
+
+def points_for(result: vc.DesignSearchResult, requirement=None, robust=None) -> dict:
+    """Columns of the trade-off plot, one row per design tried (``robust``: the robust search whose
+    nominal search ``result`` is, for its probabilities)."""
     status = np.where(result.passes, "passes", np.where(result.feasible, "fails", "too heavy"))
     color = np.where(result.passes, PASS_COLOR, np.where(result.feasible, FAIL_COLOR, INFEASIBLE_COLOR))
     x, _ = x_of(result, requirement)
@@ -130,6 +158,8 @@ def points_for(result: vc.DesignSearchResult, requirement=None) -> dict:
         color=color.tolist(),
         rubber=list(result.rubber_labels),
         marker=[RUBBER_MARKERS[i % len(RUBBER_MARKERS)] for i in ri],
+        p_text=["" if robust is None or not np.isfinite(p) else percent(p)
+                for p in (np.full(len(result), np.nan) if robust is None else robust.probability)],
     )
 
 
@@ -429,7 +459,10 @@ def rubber_rows(result: vc.DesignSearchResult) -> list[dict]:
 
 #: The search's number inputs (text entries parsed by SearchInputs, stm_vis_app/coerce.py).
 NUMBER_FIELDS = ("stiffness", "damping", "loss_factor", "max_stages", "max_total_mass_kg", "head_mass_kg", "plate_min_kg",
-                 "plate_max_kg", "n_plate_masses", "attenuation_db", "attenuation_hz", "target_pm", "head_f0_hz", "head_q")
+                 "plate_max_kg", "n_plate_masses", "attenuation_db", "attenuation_hz", "target_pm", "head_f0_hz", "head_q",
+                 "k_spread_pct", "c_spread_pct", "draws", "min_probability_pct")
+#: The inputs of a robust search, shown while "rank by the probability of passing" is ticked.
+ROBUST_FIELDS = ("k_spread_pct", "c_spread_pct", "spread_distribution", "draws", "min_probability_pct")
 
 
 @register_view
@@ -483,6 +516,15 @@ class SearchView(View):
             "target_pm": number_entry(s.target_pm, label="gap target [pm]", css_classes=["ctl-search-target"], **half),
             "head_f0_hz": number_entry(s.head_f0_hz, label="head f0 [Hz]", css_classes=["ctl-search-head-f0"], **half),
             "head_q": number_entry(s.head_q, label="head Q", css_classes=["ctl-search-head-q"], **half),
+            "robust": w.Checkbox(label="rank by the probability of passing with real rubber (Monte Carlo)", value=s.robust,
+                                 css_classes=["ctl-search-robust"], **box),
+            "k_spread_pct": number_entry(s.k_spread_pct, label="K spread [%]", css_classes=["ctl-search-k-spread"], **half),
+            "c_spread_pct": number_entry(s.c_spread_pct, label="C/η spread [%]", css_classes=["ctl-search-c-spread"], **half),
+            "spread_distribution": w.Select(label="distribution", options=["normal", "uniform"], value=s.spread_distribution,
+                                            css_classes=["ctl-search-distribution"], **half),
+            "draws": number_entry(s.draws, label="draws a design", css_classes=["ctl-search-draws"], **half),
+            "min_probability_pct": number_entry(s.min_probability_pct, label="P(pass) required [%]",
+                                                css_classes=["ctl-search-min-probability"], **half),
         }
         #: number boxes are text entries: "2.5" in an integer box or "abc" gets a message, not silence
         self.bindings: dict[str, Binding] = {
@@ -503,6 +545,9 @@ class SearchView(View):
         self._watcher = s.param.watch(lambda *e: self.message.show(s.error), ["error", "error_count"])
         self._build_figure()
         self.result: vc.DesignSearchResult | None = None
+        #: the last search's probabilities when it was a robust one (``result`` is then its nominal
+        #: search with ``passes`` = P(pass) ≥ the required probability and its best design)
+        self.robust: vc.RobustDesignSearchResult | None = None
         self.requirement = None  # of the search started last (the plot's x depends on it)
         self.run_state = "idle"  # idle | running | done | failed | stopped
         self.runs = 0
@@ -527,7 +572,7 @@ class SearchView(View):
         # the marker is a column: one shape per rubber.
         pts = [self.fig.scatter("x", "mass", source=self.src, view=CDSView(filter=GroupFilter(column_name="status", group=g)),
                                 color=c, size=6, alpha=0.75, marker="marker")
-               for g, c in (("passes", PASS_COLOR), ("fails", FAIL_COLOR), ("too heavy", INFEASIBLE_COLOR))]
+               for g, c in STATUS_COLORS]
         best = self.fig.scatter("x", "mass", source=self.best_src, marker="star", size=22, color=BEST_COLOR,
                                 line_color="#5c4400", line_width=1.5)
         # each label right or left of its design (band_labels_for's align and dx columns)
@@ -541,17 +586,15 @@ class SearchView(View):
         self.best_label = Label(x=1, y=1, text="", text_font_size="9pt", text_color="#5c4400", x_offset=12, y_offset=-4,
                                 background_fill_color="white", background_fill_alpha=0.8, visible=False, name="search-best-label")
         self.fig.add_layout(self.best_label)
-        self.fig.add_tools(HoverTool(renderers=pts, tooltips=[("design", "n = @n, plate @plate{0.000} kg"), ("rubber", "@rubber"),
-                                                                 ("total mass", "@mass{0.000} kg"), ("isolation", "@iso{0,0.0} Hz"),
-                                                                 ("gap rms", "@gap{0.00} pm"),
-                                                                 ("margin", "@margin{+0.0} dB"), ("", "@status")]))
+        self.hover = HoverTool(renderers=pts, tooltips=HOVER_TOOLTIPS)
+        self.fig.add_tools(self.hover)
         # Legends below the plot, never over the designs: status colours, then one marker per rubber
         # (stand-in renderers with no data; their labels and visibility follow the search).
         # a legend draws a renderer's first data point: its keys are stand-ins holding one, off the plot
         # (NaN), so that a status no design has still shows its colour
         status_keys = [self.fig.scatter([math.nan], [math.nan], color=c, size=6, alpha=0.75)
                        for c in (PASS_COLOR, FAIL_COLOR, INFEASIBLE_COLOR)]
-        status_items = [LegendItem(label=g, renderers=[r]) for g, r in zip(("passes", "fails", "too heavy"), status_keys)]
+        self.status_items = status_items = [LegendItem(label=g, renderers=[r]) for (g, _), r in zip(STATUS_COLORS, status_keys)]
         self.req_item = LegendItem(label="requirement", renderers=[req])
         # two short rows, so that a row fits the plot's width on a 1024 px screen
         # the star's entry only while a design passes (with none it named a star that is not there)
@@ -599,16 +642,28 @@ class SearchView(View):
             self.widgets[n].visible = att
         for n in ("criterion", "target_pm", "head_f0_hz", "head_q"):
             self.widgets[n].visible = not att
+        for n in ROBUST_FIELDS:
+            self.widgets[n].visible = s.robust
 
     # -- running -------------------------------------------------------------------------------------
     def _job(self):
-        """(rubbers, requirement, limits) from the current inputs; InputError if not possible."""
+        """(rubbers, requirement, limits, robustness) from the current inputs; InputError if not possible
+        (a robust search of more designs × draws than vis_core evaluates at once among them)."""
         s = self.inputs_part
         try:
             rubbers = s.rubbers(self.state.design.stack, self.measured())
-            return rubbers, s.requirement_object(), s.limits()
+            job = rubbers, s.requirement_object(), s.limits(), s.robustness()
         except vc.StackValueError as exc:
             raise InputError(exc.parameter, exc.value, exc.valid) from None
+        if job[3] is not None:
+            lim = job[2]
+            designs = lim.n_plate_masses * (lim.max_stages - lim.min_stages + 1) * len(rubbers)
+            most = vc.constants.MAX_GRID_POINTS // designs
+            if designs * s.draws > vc.constants.MAX_GRID_POINTS:
+                raise InputError("Monte Carlo draws a design", s.draws,
+                                 f"at most {most} for {designs} designs (designs × draws ≤ "
+                                 f"{vc.constants.MAX_GRID_POINTS}); or fewer plate masses or stages")
+        return job
 
     def run(self) -> bool:
         """Start a search (in a worker thread when served). False if refused."""
@@ -659,7 +714,7 @@ class SearchView(View):
         return True
 
     def _search(self, job, progress, cancel: threading.Event | None = None):
-        rubbers, req, limits = job
+        rubbers, req, limits, robustness = job
         t0 = time.perf_counter()
 
         def checked(done, total):
@@ -667,7 +722,7 @@ class SearchView(View):
                 raise SearchCancelled("the session ended")
             progress(done, total)
 
-        result = vc.design_search(rubbers, req, limits, progress=checked)
+        result = search_worker.search(rubbers, req, limits, checked, robustness)
         self.seconds = time.perf_counter() - t0
         return result
 
@@ -682,7 +737,7 @@ class SearchView(View):
                 self.session.scheduler.call_soon(partial(self._progress, done, total))
 
         try:
-            if search_cost(job[2], len(job[0])) > PROCESS_COST:
+            if job[3] is not None or search_cost(job[2], len(job[0])) > PROCESS_COST:  # robust: always
                 t0 = time.perf_counter()
                 result = search_worker.search_in_process(*job, progress=progress, cancelled=cancel.is_set)
                 self.seconds = time.perf_counter() - t0
@@ -715,15 +770,22 @@ class SearchView(View):
         self._render_summary()
         self.session.status.render()
 
-    def _finished(self, result: vc.DesignSearchResult) -> None:
+    def _finished(self, result) -> None:
         if self._closed:
             return
+        robust = result if isinstance(result, vc.RobustDesignSearchResult) else None
+        if robust is not None:  # the plot and the summary judge by P(pass) ≥ the required probability
+            result = dataclasses.replace(robust.search, passes=robust.meets, best_index=robust.best_index)
         with self.session.scheduler.held():
             self.result = result
+            self.robust = robust
             self.runs += 1
             self.run_state = "done"
             req = self.requirement
-            self.src.data = points_for(result, req)
+            self.src.data = points_for(result, req, robust)
+            for item, label in zip(self.status_items, status_labels(robust)):
+                item.label = value(label)
+            self.hover.tooltips = HOVER_TOOLTIPS + ([("P(pass)", "@p_text")] if robust is not None else [])
             self.band_src.data = band_labels_for(result, req)
             x, label = x_of(result, req)
             self.fig.xaxis[0].axis_label = label
@@ -781,13 +843,19 @@ class SearchView(View):
             on = (f"rubber {html.escape(vc.design_space.rubber_label(r.rubber))} with {self._constants(r.rubber, ' = ')}"
                   if len(r.rubbers) == 1 else f"{len(r.rubbers)} rubbers")
             head = (f"<div><b>{html.escape(r.requirement)}</b>; {on}. {len(r)} designs in "
-                    f"{self.seconds:.2f} s; {passing(n_pass)}.</div>")
+                    f"{self.seconds:.2f} s; {passing(n_pass)}{self._robust_words()}.</div>")
             attrs += f" data-rubbers='{len(r.rubbers)}'"
             table = self._rubber_table(r) if len(r.rubbers) > 1 else ""
             if r.best_index is None:
                 ok = np.flatnonzero(r.feasible)
                 closest = ""
-                if ok.size:
+                best_p = self.robust.ranking[0] if self.robust is not None and ok.size else None
+                if best_p is not None and self.robust.probability[best_p] > 0:  # the most likely to pass (ties: the lighter)
+                    j = int(best_p)
+                    closest = (f" Most likely to pass within the mass limit: n = {int(r.n_stages[j])}, "
+                               f"{grams(r.plate_mass_kg[j])} plates{self._on(r, j)}, total {wording.number(r.total_mass_kg[j])} kg; "
+                               f"{self._probability(j)}; nominal margin {wording.db(r.margin_db[j])}; {self._judged(r, j)}.")
+                elif ok.size:
                     j = int(ok[np.argmax(r.margin_db[ok])])
                     # "total …" after the rubber: "on viton hysteretic (η 0.3) (4.63 kg)" read as two asides
                     closest = (f" Closest within the mass limit: n = {int(r.n_stages[j])}, {grams(r.plate_mass_kg[j])} "
@@ -799,12 +867,31 @@ class SearchView(View):
                 attrs += (f" data-best-n='{int(r.n_stages[i])}' data-best-plate-kg='{r.plate_mass_kg[i]:.8g}'"
                           f" data-best-total-kg='{r.total_mass_kg[i]:.8g}'"
                           f" data-best-rubber='{html.escape(r.rubber_labels[i], quote=True)}'")
+                chance = f"; {self._probability(i)}" if self.robust is not None else ""
+                margin = "nominal margin" if self.robust is not None else "margin"
                 body = head + table + (
                     f"<div class='pass'>Lightest passing: n = {int(r.n_stages[i])} stages of "
-                    f"{grams(r.plate_mass_kg[i])} plates{self._on(r, i)}, total {wording.number(r.total_mass_kg[i], 4)} kg; "
-                    f"margin {wording.db(r.margin_db[i])}; {self._judged(r, i)}; main peak {fmt_hz(float(r.resonance_hz[i]))}.</div>")
+                    f"{grams(r.plate_mass_kg[i])} plates{self._on(r, i)}, total {wording.number(r.total_mass_kg[i], 4)} kg"
+                    f"{chance}; {margin} {wording.db(r.margin_db[i])}; {self._judged(r, i)}; "
+                    f"main peak {fmt_hz(float(r.resonance_hz[i]))}.</div>")
         self.summary.object = f"<div class='ftt' {attrs}>{body}</div>"
 
+
+    def _robust_words(self) -> str:
+        """', ranked by … : passing means P(pass) ≥ 95 %' after a robust search, else ''."""
+        rr = self.robust
+        if rr is None:
+            return ""
+        sp = rr.spread
+        return (f" with P(pass) ≥ {percent(rr.min_probability)} over {rr.draws} draws of the rubber pieces "
+                f"(K ±{wording.number(sp.stiffness_pct)} %, C/η ±{wording.number(sp.damping_pct)} %, {sp.distribution}; "
+                "every design on the same draws)")
+
+    def _probability(self, i: int) -> str:
+        """'P(pass) 97.2 % (Wilson 95 %: 95.4–98.3 %)' of design i of the last robust search."""
+        rr = self.robust
+        return (f"P(pass) {percent(rr.probability[i])} (Wilson 95 %: {percent(rr.probability_low[i], False)}–"
+                f"{percent(rr.probability_high[i])})")
 
     @staticmethod
     def _constants(rub, eq: str = " ") -> str:
@@ -861,6 +948,8 @@ class SearchView(View):
             pn.Row(wd["n_plate_masses"], wd["head_mass_kg"]),
             label("Requirement"), wd["requirement"], pn.Row(wd["attenuation_db"], wd["attenuation_hz"]),
             pn.Row(wd["criterion"], wd["target_pm"]), pn.Row(wd["head_f0_hz"], wd["head_q"]),
+            label("Real rubber"), wd["robust"], pn.Row(wd["k_spread_pct"], wd["c_spread_pct"]),
+            pn.Row(wd["spread_distribution"], wd["draws"]), wd["min_probability_pct"],
             self.run_button, self.progress, self.message.pane,
             width=320,
         )
@@ -899,7 +988,7 @@ class SearchView(View):
 
 
 def points_for_empty() -> dict:
-    return dict(x=[], iso=[], gap=[], mass=[], n=[], plate=[], margin=[], status=[], color=[], rubber=[], marker=[])
+    return dict(x=[], iso=[], gap=[], mass=[], n=[], plate=[], margin=[], status=[], color=[], rubber=[], marker=[], p_text=[])
 
 
 def x_label_for(requirement) -> str:

@@ -22,7 +22,7 @@ NOISE_FILE = Path(__file__).resolve().parents[2] / "examples" / "measured_gap_no
 TABS = ("design", "budget", "search", "rubber", "damping", "instrument", "measured")
 #: A hyphen right before a digit, not inside a word, a number, a path, a key or '10^-12' (a
 #: quotation of the paper's text); or Python's exponent form.
-BAD = re.compile(r"(?<![\w.\-/=#:^])-\d|\d[eE][+-]\d")
+BAD = re.compile(r"(?<![\w.\-/=#:^])-\d|\d[eE][+-]?\d")
 ATTRIBUTES = re.compile(r"""\s(data-[\w-]+|style|class|href|title|aria-[\w-]+|id)=('[^']*'|"[^"]*")""")
 
 
@@ -41,6 +41,8 @@ def shown_text(page: Page) -> list[str]:
         texts += [str(x.text) for x in model.select({"type": Label})]
         texts += [str(x.text) for x in model.select({"type": Title})]
         texts += [x.axis_label for x in model.select({"type": Axis}) if isinstance(x.axis_label, str)]
+    for select in page.root.select(pn.widgets.Select):  # a choice's label is page text too
+        texts += [str(o) for o in (select.options if isinstance(select.options, list) else select.options.keys())]
     return texts
 
 
@@ -50,7 +52,8 @@ SEARCH = "s_np=10&s_n=6&s_mat=viton_ligo_hysteretic"
 
 @pytest.mark.parametrize("query", ["", "preset=fig2", "preset=fig5", "preset=fig6", "C=0", "C=0&eta=0&n=1",
                                    "tab=budget&gap=0.0001", "gap=10000000", "target=-200&f=0.1,100000", "n=2&f=1,100000",
-                                   SEARCH, f"{SEARCH}&s_req=gap%20noise&s_gap=5", f"{SEARCH}&s_req=gap%20noise&s_gap=0.0001"])
+                                   SEARCH, f"{SEARCH}&s_req=gap%20noise&s_gap=5", f"{SEARCH}&s_req=gap%20noise&s_gap=0.0001",
+                                   f"{SEARCH}&s_rob=true&s_draws=50", f"{SEARCH}&s_rob=true&s_draws=50&s_req=gap%20noise&s_gap=5"])
 def test_no_hyphen_minus_or_e_notation_on_any_tab(query):
     page = Page(query=query or None)
     try:
@@ -88,7 +91,7 @@ def test_no_hyphen_minus_or_e_notation_with_a_noise_file(query):
 
 def test_the_check_finds_what_it_looks_for():
     """The pattern flags the forms it must (and not the ones it must not)."""
-    for wrong in ("gain -120 dB", "K 8.12e+04 N/m", "(-3.2 dB)", "1e-05 m"):
+    for wrong in ("gain -120 dB", "K 8.12e+04 N/m", "(-3.2 dB)", "1e-05 m", "viton (paper: K 8.12e4, C 3.5)"):
         assert BAD.search(wrong), wrong
     for right in ("gain −120 dB", "K 81200 N/m", "10^-12 m", "2–1000 Hz", "fig-2", "s_gap=-1", "1.2×10⁻⁵"):
         assert not BAD.search(right), right

@@ -28,7 +28,8 @@ def busy_state() -> SessionState:
     s.design.submit_cell(1, "eta", 0.3)
     s.floor.submit(criterion="VC-E", head_f0_hz=12000.0, head_q=3.0, target_pm=5.0)
     s.search.submit(rubber="custom", stiffness=2e4, damping=1.0, requirement="gap noise", criterion="VC-D",
-                    max_stages=5, n_plate_masses=15, target_pm=10.0)
+                    max_stages=5, n_plate_masses=15, target_pm=10.0, robust=True, k_spread_pct=7.0, c_spread_pct=12.5,
+                    spread_distribution="uniform", draws=400, min_probability_pct=99.0)
     s.rubber.submit(force_unit="N", deflection_unit="mm", ring_mass=0.2, damping_model="hysteretic")
     s.page.submit(tab="budget")
     return s

@@ -614,3 +614,55 @@ def test_rubber_and_measured_legends_sit_below_their_plots(page):
         assert legends and all(lg in fig.below for lg in legends), fig.name
         assert all(item.label for lg in legends for item in lg.items)
     assert len(page.views["measured"].hist.title.text) <= 40  # a longer title was cut on a phone
+
+
+# -- robust search: ranked by the probability of passing with real rubber ------------------------
+
+def test_robust_search_on_the_page_is_vis_cores(search):
+    """Ticked, the search runs vis_core.robust_design_search with the page's spread: its
+    probabilities exactly (same seed, same draws), "passes" = P(pass) ≥ the required probability,
+    the star on the lightest such design, and the legend, hover and summary saying so."""
+    s = search.inputs_part
+    for name in search_module.ROBUST_FIELDS:  # hidden until ticked
+        assert not search.widgets[name].visible
+    assert s.submit(robust=True, k_spread_pct=15.0, c_spread_pct=25.0, spread_distribution="uniform", draws=200,
+                    min_probability_pct=90.0, n_plate_masses=20, max_stages=7)
+    assert all(search.widgets[name].visible for name in search_module.ROBUST_FIELDS)
+    assert search.run()
+    rr = search.robust
+    ref = vc.robust_design_search(s.rubbers(), vc.ParameterSpread(15.0, 25.0, "uniform"), s.requirement_object(),
+                                  s.limits(), draws=200, min_probability=0.9)
+    assert np.array_equal(rr.probability, ref.probability, equal_nan=True)  # the same computation: exact
+    r = search.result
+    assert np.array_equal(r.passes, ref.meets) and r.best_index == ref.best_index is not None
+    assert np.any(ref.search.passes & ~ref.meets)  # a design passing nominally fails the 90 % rule (seeded draws)
+    status = np.asarray(search.src.data["status"])
+    assert np.array_equal(status == "passes", ref.meets)
+    assert [i.label.value for i in search.status_items] == ["P(pass) ≥ 90 %", "P(pass) < 90 %", "too heavy"]
+    i = ref.best_index
+    assert search.src.data["p_text"][i] == search_module.percent(ref.probability[i])
+    assert ("P(pass)", "@p_text") in search.hover.tooltips
+    text = re.sub(r"<[^>]+>", " ", search.summary.object)
+    assert f"P(pass) {search_module.percent(ref.probability[i])}" in text and "K ±15 %, C/η ±25 %, uniform" in text
+    assert search.best_src.data["mass"] == [pytest.approx(float(r.total_mass_kg[i]), rel=1e-12)]
+    # untick: the nominal search again, and the legend says "passes"
+    assert s.submit(robust=False) and search.run()
+    assert search.robust is None and [i.label.value for i in search.status_items][0] == "passes"
+    assert "P(pass)" not in search.summary.object and ("P(pass)", "@p_text") not in search.hover.tooltips
+
+
+def test_a_robust_search_too_large_is_refused_before_it_starts(search):
+    s = search.inputs_part
+    assert s.submit(robust=True, draws=2000, n_plate_masses=400, max_stages=30)
+    assert not search.run() and search.run_state == "idle" and search.result is None
+    assert ("Monte Carlo draws a design cannot be 2000: it takes at most 1666 for 12000 designs"
+            in s.error)  # 400 masses × 30 stages; 2e7 // 12000 = 1666
+    for typed in ("0", "5000", "abc"):  # the box names what was typed and keeps the last good value
+        search.widgets["draws"].value = typed
+        assert s.draws == 2000 and "Monte Carlo draws a design cannot be" in s.error
+
+
+@pytest.mark.parametrize("p, text", [(0.0, "0 %"), (1.0, "100 %"), (0.95, "95 %"), (0.9725, "97.2 %"),
+                                     (0.9995, "99.95 %"), (0.0005, "0.05 %")])
+def test_probabilities_are_written_as_percent(p, text):
+    assert search_module.percent(p) == text

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import vis_core as vc
+from stm_vis_app.views.search import percent
 from stm_vis_testkit import browser as bh
 
 from .test_floor_to_tip import MAX_DIFF_FRACTION, PIXEL_THRESHOLD, ftt_status, open_tab, text_of, wait_ftt
@@ -116,3 +117,45 @@ def test_phone_search_plot_keeps_its_labels_inside(browser, dashboard_server):
                    "right": (anchor + state["x_offset"] - w, anchor + state["x_offset"]),
                    "center": (anchor - w / 2, anchor + w / 2)}[state["align"]]
     assert 0 <= left and right <= state["inner_width"], (left, right, state)
+
+
+@pytest.mark.parametrize("size", [(390, 844), (1024, 768), (1400, 900)], ids=["phone", "laptop", "desktop"])
+def test_robust_search_in_the_page(browser, dashboard_server, size):
+    """"Rank by the probability of passing" ticked in the page: its inputs appear, one run gives
+    the probabilities vis_core.robust_design_search gives for the same inputs (the link's), the
+    legend and the summary say what passing means, and nothing is cut or scrolls sideways."""
+    w, h = size
+    ctx = bh.new_context(browser, {"width": w, "height": h}, mobile=w < 600)
+    try:
+        page = ctx.new_page()
+        page.set_default_timeout(60_000)
+        console = bh.ConsoleLog(page)
+        bh.open_dashboard(page, f"{dashboard_server.url}?preset=viton&s_np=20&s_n=7&s_kp=15&s_cp=25&s_draws=200&s_pp=90")
+        open_tab(page, "search")
+        assert not page.locator(".ctl-search-k-spread").first.is_visible()  # hidden until ticked
+        page.locator(".ctl-search-robust input[type=checkbox]").first.check()
+        page.locator(".ctl-search-k-spread").first.wait_for(state="visible")
+        wait_ftt(page, "d.busy === 'false'")
+        runs = ftt_status(page)["searchRuns"]
+        page.locator(".btn-run-search button").first.click()
+        wait_ftt(page, "Number(d.searchRuns) > arg && d.searchState === 'done'", runs)
+        pts = bh.source_data(page, "search-points-src")
+        summary = text_of(page, ".search-summary")
+        widths = page.evaluate("() => [document.documentElement.scrollWidth, document.documentElement.clientWidth]")
+        bh.settle_for_screenshot(page)
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.locator(".tab-search").first.screenshot(path=str(bh.ARTIFACTS_DIR / f"search-robust-{w}.png"),
+                                                     animations="disabled", caret="hide", scale="css")  # to look at
+        assert console.errors() == [], console.errors()
+    finally:
+        ctx.close()
+    s_rubber = vc.MATERIALS["viton_toroidal_oliva1992"]
+    ref = vc.robust_design_search(vc.RubberProperties(s_rubber.stiffness, s_rubber.damping, s_rubber.loss_factor),
+                                  vc.ParameterSpread(15.0, 25.0), vc.AttenuationRequirement(800.0, 120.0),
+                                  vc.DesignLimits(max_stages=7, n_plate_masses=20, plate_mass_range_kg=(0.01, 1.0),
+                                                  max_total_mass_kg=5.0), draws=200, min_probability=0.9)
+    assert np.array_equal(np.asarray(pts["status"]) == "passes", ref.meets)  # the browser's points are vis_core's
+    i = ref.best_index
+    assert f"P(pass) {percent(ref.probability[i])}" in summary
+    assert "with P(pass) ≥ 90 % over 200 draws" in summary, summary
+    assert widths[0] <= widths[1], widths  # no sideways scrolling
