@@ -5,8 +5,10 @@ and coherence) or a universal file dataset 58 (``vis_core.read_transmissibility`
 line and column in every refusal), is fitted by ``vis_core.fit_transmissibility`` (weighted least
 squares on log magnitude, coherence as the weight; viscous against hysteretic damping by AIC).
 ``vis_core.monte_carlo`` then draws each element's K and C (or η) around the fitted stack (the
-design when nothing is measured) and gives the distribution of the isolation frequency and the
-probability of meeting 120 dB at and above 800 Hz.
+design when nothing is measured) and gives the distribution of the isolation frequency, the main
+peak and the gap rms, and the probability of meeting the page's own requirement: the sidebar's
+target attenuation at and above a tenth of the budget tab's head resonance (the paper's 10× rule),
+or, for the gap rms, the budget tab's gap-noise target on its floor and head.
 
 The settings are fields (links and design files carry them). The file itself goes into the
 design JSON and, when small enough, into the link (stm_vis_app/persistence.py). A refused file
@@ -27,8 +29,12 @@ from stm_vis_app.parts import Field, Part
 DAMPING_CHOICES = ("auto", "viscous", "hysteretic")
 ELEMENT_CHOICES = ("shared", "each")
 DISTRIBUTIONS = ("normal", "uniform")
+#: What the robustness histogram shows (link values): isolation frequency [Hz], main peak
+#: frequency [Hz], gap rms [pm].
+METRICS = ("isolation", "peak", "gap")
 FILE_FORMATS = ("csv", "uff")
-#: Most draws of the page's Monte Carlo (1 000 take ~0.5 s here; vis_core allows more).
+#: Most draws of the page's Monte Carlo (5 000 with the gap rms take 0.6–1 s on this 2-core machine
+#: under load, 0.1–0.2 s more than without it; vis_core allows more).
 MAX_PAGE_DRAWS = 5000
 
 
@@ -44,6 +50,7 @@ class MeasuredInputs(Part):
         "damping_pct": Field("C/η spread", "%", url="mc_c"),
         "distribution": Field("spread distribution", url="mc_dist"),
         "draws": Field("Monte Carlo draws", url="mc_n"),
+        "metric": Field("histogram metric", url="mc_metric"),
     }
 
     fit_damping = param.Selector(default="auto", objects=list(DAMPING_CHOICES))
@@ -54,6 +61,8 @@ class MeasuredInputs(Part):
     damping_pct = param.Number(20.0, bounds=(0.0, 33.0), doc="Spread of C/η [%] (σ or half-width).")
     distribution = param.Selector(default="normal", objects=list(DISTRIBUTIONS))
     draws = param.Integer(1000, bounds=(10, MAX_PAGE_DRAWS))
+    metric = param.Selector(default="isolation", objects=list(METRICS),
+                            doc="The histogram's metric: isolation frequency, main peak frequency or gap rms.")
 
     file_name = param.String("")
     file_bytes = param.Bytes(None, allow_None=True)

@@ -16,6 +16,7 @@ import pytest
 import vis_core as vc
 from stm_vis_app import persistence, wording
 from stm_vis_app.page import Page
+from vis_core.robustness import pass_probability
 
 TRUE = vc.Stack.uniform(4, 0.05, 6.0e4, 0.0, 0.25)  # hysteretic rubber: K 6e4 N/m, η 0.25
 
@@ -99,10 +100,84 @@ def test_histogram_holds_every_draw_and_the_probability_is_their_pass_fraction(t
     assert np.all(right > left) and counts.sum() > 0
     prob = float(re.search(r"data-probability='([^']*)'", v.mc_summary.object).group(1))
     assert "400 draws" in v.mc_summary.object and "K ±15 %" in v.mc_summary.object
+    # the page's default requirement is the paper's: 120 dB (the sidebar's target) at and above
+    # 800 Hz (a tenth of the budget tab's 8 kHz head), vis_core's default requirement
     mc = vc.monte_carlo(p.state.design.stack, vc.ParameterSpread(15.0, 20.0, "uniform"), draws=400, seed=0, floor=None)
     # the same seed: the same draws, so the same numbers (not a tolerance)
     assert prob == pytest.approx(float(np.mean(mc.passes)), abs=1e-6)
     assert counts.sum() == np.isfinite(mc.isolation_frequency_hz).sum()
+    assert "attenuation ≥ 120 dB at and above 800 Hz" in v.mc_summary.object
+
+
+def test_the_residual_plot_draws_the_fits_residual_and_the_lines_left_out(tab, measured_csv):
+    p, v, part = tab
+    assert len(v.resid_src.data["f"]) == 0 and len(v.left_out_src.data["f"]) == 0
+    assert "No measurement yet" in v.resid_note.text  # an empty plot says why
+    assert part.load_file(measured_csv, "stack.csv", "csv"), part.error
+    fit, m = v._fit, part.measurement
+    assert v.resid_note.text == "" and v.resid.x_range is v.bode.x_range  # one frequency axis
+    np.testing.assert_array_equal(v.resid_src.data["f"], fit.freq_hz)
+    np.testing.assert_array_equal(v.resid_src.data["db"], fit.residual_db)
+    # measured − fitted, computed here from the file and the fitted stack by another path
+    # (transmissibility_db, not the fit's own model): the same to rounding (1e-6 dB, far below
+    # the file's 6 decimals of dB, which both read alike)
+    fitted = vc.transmissibility_db(fit.to_stack(), fit.freq_hz, -1)
+    used = np.isin(m.freq_hz, fit.freq_hz)
+    np.testing.assert_allclose(v.resid_src.data["db"], 20 * np.log10(m.magnitude[used]) - fitted, atol=1e-6)
+    # the lines of coherence below 0.5 (25 in this synthetic file) are the ones drawn apart
+    low = m.coherence < 0.5
+    assert low.sum() == 25 and np.array_equal(used, ~low)
+    np.testing.assert_array_equal(v.left_out_src.data["f"], m.freq_hz[low])
+    np.testing.assert_allclose(v.left_out_src.data["db"], 20 * np.log10(m.magnitude[low])
+                               - vc.transmissibility_db(fit.to_stack(), m.freq_hz[low], -1), atol=1e-6)
+    legend = [item.label["value"] for item in v.resid.legend[0].items]
+    assert legend == ["lines fitted", "left out: γ² < 0.5"]
+    part.clear_file()
+    assert len(v.resid_src.data["f"]) == 0 and "No measurement yet" in v.resid_note.text
+
+
+def metric_of(v) -> str:
+    return re.search(r"data-metric='([^']*)'", v.mc_summary.object).group(1)
+
+
+@pytest.mark.parametrize("metric, attr, scale, title, axis", [
+    ("isolation", "isolation_frequency_hz", 1.0, "Monte Carlo: isolation frequency", "isolation frequency [Hz]"),
+    ("peak", "main_peak_hz", 1.0, "Monte Carlo: main peak frequency", "main peak frequency [Hz]"),
+    ("gap", "gap_rms_m", 1e12, "Monte Carlo: gap rms", "gap rms [pm]"),
+])
+def test_the_metric_chosen_sets_the_histograms_title_axis_data_and_requirement(tab, metric, attr, scale, title, axis):
+    """Each metric is judged by the page's own requirement: the budget tab's floor, head and gap
+    target for the gap rms, the sidebar's target at a tenth of that head for the others. The
+    settings put the probability between 0 and 1, so that a wrong requirement shows."""
+    p, v, part = tab
+    assert p.state.floor.submit(criterion="VC-E", target_pm=6.8, head_f0_hz=12500.0, head_q=20.0)
+    assert p.state.view.submit(target_db=-120.0)
+    assert part.submit(draws=500, metric=metric)
+    assert v.hist.title.text == title and v.hist.xaxis.axis_label == axis and metric_of(v) == metric
+    stack, spread = p.state.design.stack, vc.ParameterSpread(10.0, 20.0, "normal")
+    if metric == "gap":
+        need = vc.GapNoiseRequirement("VC-E", head_f0_hz=12500.0, head_q=20.0, target_m=6.8e-12)
+    else:
+        need = vc.AttenuationRequirement(freq_hz=1250.0, attenuation_db=120.0)
+    mc = vc.monte_carlo(stack, spread, need, draws=500, seed=0, floor="VC-E", head_f0_hz=12500.0, head_q=20.0)
+    prob = float(re.search(r"data-probability='([^']*)'", v.mc_summary.object).group(1))
+    assert 0 < mc.probability < 1 and prob == pytest.approx(mc.probability, abs=1e-6)  # the same draws
+    lo, hi = pass_probability(mc.passes)[2]
+    assert f"(Wilson 95 %: {wording.number(100 * lo, 3)}–{wording.number(100 * hi, 3)} %)" in v.mc_summary.object
+    assert f"P(meets {need.describe()})" in v.mc_summary.object
+    values = np.asarray(getattr(mc, attr)) * scale
+    counts, left, right = (np.asarray(v.hist_src.data[k]) for k in ("top", "left", "right"))
+    assert counts.sum() == np.isfinite(values).sum() == 500
+    # equal bins from the least to the greatest draw (rounding of the edges only: 1e-9 relative)
+    assert left[0] == pytest.approx(values.min(), rel=1e-9) and right[-1] == pytest.approx(values.max(), rel=1e-9)
+    assert v.nominal_src.data["x"] == [pytest.approx(mc.nominal[attr] * scale, rel=1e-12)]
+    line = {"gap": [6.8], "isolation": [1250.0], "peak": []}[metric]  # the main peak has no requirement
+    assert v.required_src.data["x"] == line and v.required_item.visible == bool(line)
+    quantiles = re.findall(r"<td class='num'>([^<]*)</td>", v.mc_summary.object.split("measured-quantiles")[1])
+    assert len(quantiles) == 12  # 5 / 50 / 95 % of four metrics (the main peak's frequency and height)
+    for i, (name, sc) in enumerate((("isolation_frequency_hz", 1.0), ("main_peak_hz", 1.0), ("main_peak_db", 1.0),
+                                    ("gap_rms_m", 1e12))):
+        assert quantiles[3 * i:3 * i + 3] == [wording.number(x * sc, 4) for x in np.percentile(getattr(mc, name), (5, 50, 95))]
 
 
 @pytest.mark.parametrize("body, words", [
@@ -137,9 +212,9 @@ def test_settings_are_in_the_link_and_come_back():
     p = Page()
     try:
         assert p.state.measured.submit(stiffness_pct=12.5, damping_pct=5.0, distribution="uniform", draws=250,
-                                       fit_damping="viscous", stage=2)
+                                       fit_damping="viscous", stage=2, metric="gap")
         query = persistence.query_of(p.state)
-        for key in ("mc_k=12.5", "mc_c=5", "mc_dist=uniform", "mc_n=250", "m_damp=viscous", "m_stage=2"):
+        for key in ("mc_k=12.5", "mc_c=5", "mc_dist=uniform", "mc_n=250", "m_damp=viscous", "m_stage=2", "mc_metric=gap"):
             assert key in query, query
     finally:
         p.close()
@@ -147,8 +222,8 @@ def test_settings_are_in_the_link_and_come_back():
     try:
         assert persistence.apply_query(q.state, query) == []
         m = q.state.measured
-        assert (m.stiffness_pct, m.damping_pct, m.distribution, m.draws, m.fit_damping, m.stage) == \
-            (12.5, 5.0, "uniform", 250, "viscous", 2)
+        assert (m.stiffness_pct, m.damping_pct, m.distribution, m.draws, m.fit_damping, m.stage, m.metric) == \
+            (12.5, 5.0, "uniform", 250, "viscous", 2, "gap")
     finally:
         q.close()
 
@@ -162,6 +237,8 @@ def test_bad_settings_are_refused_with_their_range():
         assert not m.submit(draws="<" * 5_000_000)
         assert "Monte Carlo draws" in m.error and "1024 characters" in m.error
         assert not m.submit(stage=0)
+        assert not m.submit(metric="<b>rms</b>")
+        assert "histogram metric" in m.error and "gap" in m.error and m.metric == "isolation"
     finally:
         p.close()
 
@@ -225,13 +302,14 @@ def fitted_state(page):
     v, part = page.views["measured"], page.state.measured
     return (part.file_name, part.file_bytes, part.measurement.freq_hz.tolist(), part.measurement.magnitude.tolist(),
             part.fit_damping, part.fit_elements, part.stage, part.stiffness_pct, part.damping_pct, part.distribution,
-            part.draws, v.fit_table.object, v.mc_summary.object)
+            part.draws, part.metric, v.fit_table.object, v.mc_summary.object)
 
 
 def test_the_design_file_carries_the_measurement_and_its_settings(tab, measured_csv):
     p, v, part = tab
     assert part.load_file(measured_csv, "stack.csv", "csv")
-    assert part.submit(fit_damping="hysteretic", stiffness_pct=7.5, damping_pct=12.0, distribution="uniform", draws=300)
+    assert part.submit(fit_damping="hysteretic", stiffness_pct=7.5, damping_pct=12.0, distribution="uniform", draws=300,
+                       metric="peak")
     saved = persistence.to_json(p.state)
     before = fitted_state(p)
     q = Page()

@@ -3,8 +3,8 @@ sign (U+2212), not Python's hyphen, and no e-notation ('8.12e+04'). The check re
 person sees, the text of every HTML pane (data-* and style attributes left out: they are for
 scripts and tests) and every Bokeh legend entry, label, title and axis title, after the page has
 built every tab, for the default design, paper presets and odd cases (C = 0, an extreme target,
-a pick on the map). Column names of files ('force_N') and Bokeh's own tick numbers are not text
-the page writes."""
+a pick on the map, the measured tab's histogram of each metric). Column names of files
+('force_N') and Bokeh's own tick numbers are not text the page writes."""
 
 from __future__ import annotations
 
@@ -52,6 +52,7 @@ SEARCH = "s_np=10&s_n=6&s_mat=viton_ligo_hysteretic"
 
 @pytest.mark.parametrize("query", ["", "preset=fig2", "preset=fig5", "preset=fig6", "C=0", "C=0&eta=0&n=1",
                                    "tab=budget&gap=0.0001", "gap=10000000", "target=-200&f=0.1,100000", "n=2&f=1,100000",
+                                   "mc_metric=peak&C=0", "mc_metric=gap&gap=0.0001", "mc_metric=gap&target=-200",
                                    SEARCH, f"{SEARCH}&s_req=gap%20noise&s_gap=5", f"{SEARCH}&s_req=gap%20noise&s_gap=0.0001",
                                    f"{SEARCH}&s_rob=true&s_draws=50", f"{SEARCH}&s_rob=true&s_draws=50&s_req=gap%20noise&s_gap=5"])
 def test_no_hyphen_minus_or_e_notation_on_any_tab(query):

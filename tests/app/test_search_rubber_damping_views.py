@@ -607,7 +607,7 @@ def test_rubber_and_measured_legends_sit_below_their_plots(page):
     histogram's bars: each legend of these tabs is laid out below its plot."""
     for tab in ("rubber", "measured"):
         page.open_tab(tab)
-    figs = [page.views["rubber"].load_fig, page.views["rubber"].ring_fig, page.views["measured"].bode,
+    figs = [page.views["rubber"].load_fig, page.views["rubber"].ring_fig, page.views["measured"].bode, page.views["measured"].resid,
             page.views["measured"].hist]
     for fig in figs:
         legends = [r for r in fig.renderers + fig.center + fig.below if type(r).__name__ == "Legend"]

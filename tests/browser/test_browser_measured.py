@@ -113,3 +113,66 @@ def test_measured_tab_overlays_fits_and_shows_the_histogram(browser, dashboard_s
         page.locator(".main-tabs .bk-tab").nth(0).click()
         wait_until(lambda: not (bh.source_data(page, "bode-measured-src") or {}).get("f"), what="the overlay removed")
         assert not console.errors(), console.errors()
+
+
+#: The example's lines of coherence γ² below 0.5, which the fit leaves out (counted from the file).
+EXAMPLE_LEFT_OUT = 721
+METRICS = (("isolation frequency [Hz]", "Monte Carlo: isolation frequency"),
+           ("main peak frequency [Hz]", "Monte Carlo: main peak frequency"),
+           ("gap rms [pm]", "Monte Carlo: gap rms"))
+FIGURES = ("measured-bode-fig", "measured-resid-fig", "measured-hist-fig")
+
+
+def hist_title(page) -> str:
+    return page.evaluate("""() => { for (const d of Bokeh.documents) { const f = d.get_model_by_name('measured-hist-fig');
+        if (f) return [f.title.text, f.below.find(a => a.axis_label !== undefined).axis_label].join('|'); } return null; }""")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("viewport, mobile", [({"width": 390, "height": 844}, True), ({"width": 1024, "height": 768}, False),
+                                              ({"width": 1400, "height": 900}, False)], ids=["390", "1024", "1400"])
+def test_the_residual_plot_and_each_metric_of_the_histogram(browser, dashboard_server, viewport, mobile):
+    """The residual plot draws the example's fit (the lines left out apart), and each metric of
+    the selector redraws the histogram with its title and axis; no title cut, no legend over the
+    data, no tick labels overlapping, at a phone's, a laptop's and a desktop's width."""
+    from tests.browser.canvas_fit import canvas_problems, canvases, tick_label_problems
+
+    w = viewport["width"]
+    with bh.dashboard_page(browser, f"{dashboard_server.url}?tab=measured&{AS_BUILT}", viewport,
+                          mobile=mobile) as (page, console):
+        wait_until(lambda: dataset(page).get("tab") == "measured" and dataset(page).get("busy") == "false",
+                   what="the measured tab")
+        page.locator(".upload-transmissibility-csv input[type=file]").first.set_input_files(
+            files=[{"name": EXAMPLE.name, "mimeType": "text/csv", "buffer": EXAMPLE.read_bytes()}])
+        resid = wait_until(lambda: (bh.source_data(page, "measured-resid-src") or {}).get("f"), 120, "the residual")
+        left_out = (bh.source_data(page, "measured-left-out-src") or {}).get("f")
+        assert len(resid) == 3993 - EXAMPLE_LEFT_OUT and len(left_out) == EXAMPLE_LEFT_OUT
+        db = np.asarray(bh.source_data(page, "measured-resid-src")["db"], dtype=float)
+        # the example is the stack as built, fitted: its residual is noise, well under 3 dB rms
+        assert np.isfinite(db).all() and float(np.sqrt(np.mean(db ** 2))) < 3.0
+        bh.ARTIFACTS_DIR.mkdir(exist_ok=True)
+        page.locator(".plot-measured-resid").first.evaluate("el => el.scrollIntoView({block: 'center'})")
+        bh.wait_for_quiet(page, quiet_ms=300)
+        page.screenshot(path=str(bh.ARTIFACTS_DIR / f"measured-residual-{w}.png"))
+        for label, title in METRICS:
+            wait_until(lambda: dataset(page).get("busy") == "false", what="idle")
+            page.locator(".ctl-mc-metric select").first.select_option(label=label)
+            want = f"{title}|{label}"
+            wait_until(lambda want=want: hist_title(page) == want, 60, f"the histogram of {label}")
+            wait_until(lambda: dataset(page).get("busy") == "false", what="idle")
+            bh.wait_for_quiet(page, quiet_ms=300)
+            hist = bh.source_data(page, "measured-hist-src")
+            assert sum(hist["top"]) == 1000, label  # every draw of the fitted stack has a value
+            summary = text_of(page, ".measured-mc-summary")
+            assert ("gap rms ≤ 1 pm on VC-C" in summary) == (label == "gap rms [pm]"), summary
+            problems = canvas_problems(page, FIGURES)
+            for name, c in canvases(page, FIGURES).items():
+                problems += tick_label_problems(c, name)
+            assert problems == [], problems
+            key = label.split(" [")[0].replace(" ", "-")
+            # what a user sees scrolled to the histogram: the summary above it, the histogram, its legend
+            # (centred: the status line covers the foot of the screen)
+            page.locator(".plot-measured-hist").first.evaluate("el => el.scrollIntoView({block: 'center'})")
+            bh.wait_for_quiet(page, quiet_ms=300)
+            page.screenshot(path=str(bh.ARTIFACTS_DIR / f"measured-{key}-{w}.png"))
+        assert not console.errors(), console.errors()
