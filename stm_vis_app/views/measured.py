@@ -295,7 +295,7 @@ class MeasuredView(View):
         self.resid_src.data = r["residual"]
         self.left_out_src.data = r["left_out"]
         self.resid_note.text = "" if fit is not None else (
-            "No measurement yet: the fit's residual is drawn here." if m is None else "No fit: see the message.")
+            "Nothing measured yet." if m is None else "No fit: see the message.")  # short: a phone's frame is ~280 px
         mc, metric = r["mc"], r["metric"]
         attr, scale, name, unit = METRICS[metric]
         counts, edges = r["hist"]

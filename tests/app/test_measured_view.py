@@ -112,7 +112,7 @@ def test_histogram_holds_every_draw_and_the_probability_is_their_pass_fraction(t
 def test_the_residual_plot_draws_the_fits_residual_and_the_lines_left_out(tab, measured_csv):
     p, v, part = tab
     assert len(v.resid_src.data["f"]) == 0 and len(v.left_out_src.data["f"]) == 0
-    assert "No measurement yet" in v.resid_note.text  # an empty plot says why
+    assert v.resid_note.text == "Nothing measured yet."  # an empty plot says why
     assert part.load_file(measured_csv, "stack.csv", "csv"), part.error
     fit, m = v._fit, part.measurement
     assert v.resid_note.text == "" and v.resid.x_range is v.bode.x_range  # one frequency axis
@@ -133,7 +133,7 @@ def test_the_residual_plot_draws_the_fits_residual_and_the_lines_left_out(tab, m
     legend = [item.label["value"] for item in v.resid.legend[0].items]
     assert legend == ["lines fitted", "left out: γ² < 0.5"]
     part.clear_file()
-    assert len(v.resid_src.data["f"]) == 0 and "No measurement yet" in v.resid_note.text
+    assert len(v.resid_src.data["f"]) == 0 and v.resid_note.text == "Nothing measured yet."
 
 
 def metric_of(v) -> str:
