@@ -13,16 +13,13 @@ from __future__ import annotations
 import param
 
 import vis_core as vc
-from vis_core import wording
 from vis_core.spectrum_file import UniversalFileError
 from stm_vis_app import coerce, limits
 from stm_vis_app.coerce import InputError
-from stm_vis_app.parts import Field, Part
+from stm_vis_app.parts import Field, FilePart, inert
 
 #: Largest floor file accepted [bytes]: the server-wide upload limit (stm_vis_app/limits.py).
 MAX_FLOOR_FILE_BYTES = limits.MAX_UPLOAD_BYTES
-#: File names are shown cut to this many characters (plain text).
-MAX_NAME_CHARS = 80
 
 HEAD_F0_BOUNDS = (10.0, 1e7)  # [Hz] a floppy fixture to a MHz MEMS head
 HEAD_Q_BOUNDS = (0.5, 1e4)  # [-] overdamped to a very sharp ring
@@ -32,11 +29,6 @@ QUANTITIES = ("from file", "acceleration", "velocity", "displacement")
 KINDS = ("from file", "psd", "third_octave_rms")
 #: What a refused file is about: it goes when a file is read or the floor source is chosen again.
 FILE_FIELDS = ("file_bytes", "floor_source")
-
-
-def inert(text, limit: int = MAX_NAME_CHARS) -> str:
-    """Plain text for display: printable characters only, at most ``limit`` characters."""
-    return coerce.clip_text(str(text), limit)
 
 
 _CRITERION_CACHE: dict = {}
@@ -49,7 +41,7 @@ def floor_for_criterion(name: str) -> vc.FloorSpectrum:
     return _CRITERION_CACHE[name]
 
 
-class FloorInputs(Part):
+class FloorInputs(FilePart):
     """Floor spectrum, STM head and gap target of the noise budget."""
 
     KEY = "floor"
@@ -117,24 +109,18 @@ class FloorInputs(Part):
 
     def load_file(self, data, filename) -> bool:
         """Read an uploaded floor spectrum; use it only if it was read completely."""
-        name = inert(filename or "uploaded file")
-        if data is None:
+        got = self.received_file(data, filename, MAX_FLOOR_FILE_BYTES, why_small=" (a floor spectrum CSV is far smaller)",
+                                 fields=FILE_FIELDS)
+        if got is None:
             return False
-        if not isinstance(data, (bytes, bytearray)):
-            self.refuse(f"File {name!r} could not be read: no data arrived.", fields=FILE_FIELDS)
-            return False
-        if len(data) > MAX_FLOOR_FILE_BYTES:
-            size, limit = wording.size_and_limit(len(data), MAX_FLOOR_FILE_BYTES)
-            self.refuse(f"File {name!r} is too large: it has {size}, the limit is {limit} (a floor spectrum CSV is far "
-                        "smaller).", fields=FILE_FIELDS)
-            return False
+        name, data = got
         try:
-            spectrum = self._read(bytes(data), name, self.file_quantity, self.file_kind, self.file_unit)
+            spectrum = self._read(data, name, self.file_quantity, self.file_kind, self.file_unit)
         except InputError as exc:
             self.refuse(f"File {name!r} could not be used: {exc.valid.split(' — ', 1)[-1]}. The floor was not changed.",
                         fields=FILE_FIELDS)
             return False
-        self.apply(dict(floor_file=spectrum, file_name=name, file_bytes=bytes(data), floor_source="file"))
+        self.apply(dict(floor_file=spectrum, file_name=name, file_bytes=data, floor_source="file"))
         return True
 
 

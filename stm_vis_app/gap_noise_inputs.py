@@ -21,8 +21,7 @@ import param
 import vis_core as vc
 from stm_vis_app import coerce, limits
 from stm_vis_app.coerce import InputError
-from stm_vis_app.floor_inputs import inert
-from stm_vis_app.parts import Field, Part
+from stm_vis_app.parts import Field, FilePart, inert
 from vis_core import wording
 
 #: The units offered when the file states none (``read_gap_noise`` reads these and more).
@@ -37,7 +36,7 @@ READING = ("unit", "setpoint_na", "barrier_ev", "decay_per_nm")
 DEFAULT_LABEL = "measured gap noise"  # read_gap_noise's label of a file that gives none
 
 
-class GapNoiseInputs(Part):
+class GapNoiseInputs(FilePart):
     """The measured tip–sample noise file and how to read it (units in the module docstring)."""
 
     KEY = "gapnoise"
@@ -64,21 +63,6 @@ class GapNoiseInputs(Part):
     file_bytes = param.Bytes(None, allow_None=True, doc="Its content (re-read when a reading setting changes).")
     #: the measurement read from the file (derived; never set by a user)
     measurement = param.ClassSelector(class_=vc.MeasuredGapNoise, default=None, allow_None=True)
-
-    def __init__(self, **params):
-        super().__init__(**params)
-        # Every change of any part snapshots every part (stm_vis_app/session_state.py): the values
-        # are read once per change of this part instead (as stm_vis_app/measured_inputs.py does).
-        self._values = None
-        self.param.watch(self._forget_values, list(self.state_names()))  # before the session's own watcher
-
-    def _forget_values(self, *events) -> None:
-        self._values = None
-
-    def values(self) -> dict:
-        if self._values is None:
-            self._values = super().values()
-        return dict(self._values)
 
     def check(self, clean: dict) -> None:
         lo = clean.get("band_low_hz", self.band_low_hz)
@@ -124,24 +108,18 @@ class GapNoiseInputs(Part):
 
     def load_file(self, data, filename) -> bool:
         """Read an uploaded noise spectrum; use it only if it was read completely."""
-        name = inert(filename or "uploaded file")
-        if data is None:
+        got = self.received_file(data, filename, limits.MAX_UPLOAD_BYTES, why_small=" (a noise spectrum CSV is far smaller)",
+                                 kept=" The previous measurement is kept.")
+        if got is None:
             return False
-        if not isinstance(data, (bytes, bytearray)):
-            self.refuse(f"File {name!r} could not be read: no data arrived.")
-            return False
-        if len(data) > limits.MAX_UPLOAD_BYTES:
-            size, limit = wording.size_and_limit(len(data), limits.MAX_UPLOAD_BYTES)
-            self.refuse(f"File {name!r} is too large: it has {size}, the limit is {limit} (a noise spectrum CSV is far "
-                        "smaller). The previous measurement is kept.")
-            return False
+        name, data = got
         try:
-            m = self._read(bytes(data), name, **{k: getattr(self, k) for k in READING})
+            m = self._read(data, name, **{k: getattr(self, k) for k in READING})
         except InputError as exc:
             self.refuse(f"File {name!r} could not be used: {exc.valid.split(' — ', 1)[-1]}. "
                         "The previous measurement is kept.")
             return False
-        self.apply({"measurement": m, "file_name": name, "file_bytes": bytes(data)})
+        self.apply({"measurement": m, "file_name": name, "file_bytes": data})
         return True
 
     def load_saved(self, data, filename) -> bool:

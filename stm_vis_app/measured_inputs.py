@@ -20,11 +20,9 @@ from __future__ import annotations
 import param
 
 import vis_core as vc
-from vis_core import wording
 from vis_core.spectrum_file import UniversalFileError
 from stm_vis_app import coerce, limits
-from stm_vis_app.floor_inputs import inert
-from stm_vis_app.parts import Field, Part
+from stm_vis_app.parts import Field, FilePart
 
 DAMPING_CHOICES = ("auto", "viscous", "hysteretic")
 ELEMENT_CHOICES = ("shared", "each")
@@ -38,7 +36,7 @@ FILE_FORMATS = ("csv", "uff")
 MAX_PAGE_DRAWS = 5000
 
 
-class MeasuredInputs(Part):
+class MeasuredInputs(FilePart):
     """The measured-transmissibility tab's inputs (units: %, stage numbers 1..n, -1 = top)."""
 
     KEY = "measured"
@@ -69,22 +67,6 @@ class MeasuredInputs(Part):
     #: the measurement read from the file (derived; never set by a user)
     measurement = param.Parameter(None)
 
-    def __init__(self, **params):
-        super().__init__(**params)
-        # Every change of any part snapshots every part (stm_vis_app/session_state.py); reading
-        # param values costs ~8 µs each, so a session that never uses this tab would pay for its
-        # ten values on every change. They are read once per change of this part instead.
-        self._values = None
-        self.param.watch(self._forget_values, list(self.state_names()))  # before the session's own watcher
-
-    def _forget_values(self, *events) -> None:
-        self._values = None
-
-    def values(self) -> dict:
-        if self._values is None:
-            self._values = super().values()
-        return dict(self._values)
-
     def check(self, clean: dict) -> None:
         if "stage" in clean and clean["stage"] == 0:
             raise coerce.InputError("stage measured", 0, "a stage from 1 to n, or −1 for the top")
@@ -94,17 +76,11 @@ class MeasuredInputs(Part):
 
     def load_file(self, data, filename, file_format: str) -> bool:
         """A transmissibility file (``file_format`` "csv", "uff" or "auto"); False (and a message) if refused."""
-        name = inert(filename or "uploaded file")
-        if data is None:
+        got = self.received_file(data, filename, limits.MAX_UPLOAD_BYTES, why_small=" (STM_VIS_MAX_UPLOAD_BYTES)",
+                                 kept=" The previous measurement is kept.")
+        if got is None:
             return False
-        if not isinstance(data, (bytes, bytearray)):
-            self.refuse(f"File {name!r} could not be read: no data arrived.")
-            return False
-        if len(data) > limits.MAX_UPLOAD_BYTES:
-            size, limit = wording.size_and_limit(len(data), limits.MAX_UPLOAD_BYTES)
-            self.refuse(f"File {name!r} is too large: it has {size}, the limit is {limit} (STM_VIS_MAX_UPLOAD_BYTES). "
-                        "The previous measurement is kept.")
-            return False
+        name, data = got
         kind = {"csv": "a transmissibility CSV", "uff": "a universal file (dataset 58)"}.get(file_format,
                                                                                         "a transmissibility file")
         try:

@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 
 import param
 
+from vis_core import wording
 from stm_vis_app import coerce
 from stm_vis_app.coerce import InputError, fmt, is_real
 
@@ -244,3 +245,49 @@ class Part(param.Parameterized):
             return ""
         text = "\n".join(standing)
         return text if not self.REFUSAL_SUFFIX else f"{text}\n{self.REFUSAL_SUFFIX}"
+
+
+#: Longest file name shown or stored [characters] (a name is plain text: coerce.clip_text).
+MAX_NAME_CHARS = 80
+
+
+def inert(text, limit: int = MAX_NAME_CHARS) -> str:
+    """Plain text for display: printable characters only, at most ``limit`` characters."""
+    return coerce.clip_text(str(text), limit)
+
+
+class FilePart(Part):
+    """A part that takes uploaded files: the checks every upload gets before its content is read,
+    and its values read once per change (every change of any part snapshots every part,
+    stm_vis_app/session_state.py, and reading param values costs ~8 µs each: a session that never
+    uses the file's tab would otherwise pay for its values on every change)."""
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        self._values = None
+        self.param.watch(self._forget_values, list(self.state_names()))  # before the session's own watcher
+
+    def _forget_values(self, *events) -> None:
+        self._values = None
+
+    def values(self) -> dict:
+        if self._values is None:
+            self._values = super().values()
+        return dict(self._values)
+
+    def received_file(self, data, filename, max_bytes: int | None = None, *, why_small: str = "", kept: str = "",
+                      fields: tuple = ()) -> tuple[str, bytes] | None:
+        """(plain-text name, bytes) of an upload before anything reads it, or None: no file (Panel's
+        None), or a refusal (nothing arrived; more than ``max_bytes``, measured before parsing), whose
+        message names the file and its size, ``why_small`` after the limit and ``kept`` at the end."""
+        name = inert(filename or "uploaded file")
+        if data is None:
+            return None
+        if not isinstance(data, (bytes, bytearray)):
+            self.refuse(f"File {name!r} could not be read: no data arrived.", fields=fields)
+            return None
+        if max_bytes is not None and len(data) > max_bytes:
+            size, limit = wording.size_and_limit(len(data), max_bytes)
+            self.refuse(f"File {name!r} is too large: it has {size}, the limit is {limit}{why_small}.{kept}", fields=fields)
+            return None
+        return name, bytes(data)

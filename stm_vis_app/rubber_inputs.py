@@ -17,14 +17,13 @@ import vis_core as vc
 from stm_vis_app import coerce
 from stm_vis_app import measurement_files as mf
 from stm_vis_app.coerce import InputError
-from stm_vis_app.floor_inputs import inert
-from stm_vis_app.parts import Field, Part
+from stm_vis_app.parts import Field, FilePart
 
 FROM_HEADER = "from header"
 MODELS = ("viscous", "hysteretic")
 
 
-class RubberInputs(Part):
+class RubberInputs(FilePart):
     KEY = "rubber"
     FIELDS = {
         "force_unit": Field("force unit", url="r_fu"),
@@ -93,14 +92,12 @@ class RubberInputs(Part):
         return {"ringdown_fit": fit, "ring_table": t, "paper_c": paper_c, "ring_name": name, "ring_bytes": bytes(data)}
 
     def _load(self, reader, data, filename) -> bool:
-        name = inert(filename or "uploaded file")
-        if data is None:
+        got = self.received_file(data, filename)
+        if got is None:
             return False
-        if not isinstance(data, (bytes, bytearray)):
-            self.refuse(f"File {name!r} could not be read: no data arrived.")
-            return False
+        name, data = got
         try:
-            clean = reader(bytes(data), name, self.values())
+            clean = reader(data, name, self.values())
         except InputError as exc:
             self.refuse(str(exc))
             return False
